@@ -1,0 +1,232 @@
+"""``gyro-sim``: the command line of the physics core (frequencies, modes, simulation, figures)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from gyro_sim_ros.errors import GyroSimError
+from gyro_sim_ros.physics.damping import ModalDamping
+from gyro_sim_ros.physics.equations import BeamModel
+from gyro_sim_ros.physics.forces import HarmonicDrive
+from gyro_sim_ros.physics.frequency import MODELS, closed_form_frequencies
+from gyro_sim_ros.physics.modes import eigenvalue_roots, exact_basis, natural_frequencies_rad_s
+from gyro_sim_ros.physics.motion import BaseMotion
+from gyro_sim_ros.physics.parameters import PRESETS, preset
+from gyro_sim_ros.physics.reference import drive_forces, ramp_motion, simulate_reference
+
+_MOTION_FLAGS = ("v", "omega")
+
+
+def parse_range(text: str) -> np.ndarray:
+    """'start:stop:step' (stop included), 'a,b,c' or a single number -> array."""
+    try:
+        if ":" in text:
+            start, stop, step = (float(part) for part in text.split(":"))
+            if step <= 0 or stop < start:
+                raise ValueError
+            count = int(np.floor((stop - start) / step + 1e-9)) + 1
+            return start + step * np.arange(count)
+        return np.array([float(part) for part in text.split(",")])
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected start:stop:step (step > 0), a,b,c or a number; got {text!r}") from None
+
+
+def _finite_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not np.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be finite: {text!r}")
+    return value
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1: {text!r}")
+    return value
+
+
+def _add_preset(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--preset", choices=sorted(PRESETS), default="table3",
+                        help="beam parameters: Table 1 (rotor comparison) or Table 3 (microgyroscope)")
+
+
+def cmd_frequency(args: argparse.Namespace) -> int:
+    """CSV omega1,lower,upper [rad/s] of the chosen closed-form model."""
+    params = preset(args.preset)
+    lower, upper = closed_form_frequencies(params, args.omega1, args.model, args.mode)
+    print("omega1,lower,upper")
+    for w1, lo, hi in zip(args.omega1, lower, upper):
+        print(f"{w1:.12g},{lo:.12g},{hi:.12g}")
+    return 0
+
+
+def cmd_modes(args: argparse.Namespace) -> int:
+    """JSON with the Eq. (10) roots, natural frequencies and modal integrals."""
+    params = preset(args.preset)
+    basis = exact_basis(params, args.modes)
+    report = {
+        "preset": args.preset,
+        "mass_ratio": params.mass_ratio,
+        "normalisation": "int m phi_i phi_j dx + M_L phi_i(L) phi_j(L) = delta_ij (m L + M_L)",
+        "beta": eigenvalue_roots(params.mass_ratio, args.modes).tolist(),
+        "natural_frequencies_rad_s": {
+            "u2": natural_frequencies_rad_s(params, args.modes, 2).tolist(),
+            "u3": natural_frequencies_rad_s(params, args.modes, 3).tolist(),
+        },
+        "modal_integrals": {
+            "beam_mass_kg": basis.beam_mass.tolist(),
+            "mass_kg": basis.mass.tolist(),
+            "stiffness_u2_n_per_m": basis.stiffness(params, 2).tolist(),
+            "stiffness_u3_n_per_m": basis.stiffness(params, 3).tolist(),
+            "beam_first_moment_kg": basis.beam_first_moment.tolist(),
+            "beam_second_moment_kg_m": basis.beam_second_moment.tolist(),
+            "first_moment_kg": basis.first_moment.tolist(),
+            "second_moment_kg_m": basis.second_moment.tolist(),
+            "tip_shape": basis.tip_shape.tolist(),
+        },
+    }
+    json.dump(report, sys.stdout, indent=2)
+    print()
+    return 0
+
+
+def _motion_from_args(args: argparse.Namespace) -> BaseMotion:
+    def triple(prefix: str, suffix: str = "") -> tuple[float, float, float]:
+        return tuple(getattr(args, f"{prefix}{i}{suffix}") for i in (1, 2, 3))
+    return BaseMotion(velocity=triple("v"), acceleration=triple("v", "_dot"),
+                      angular_velocity=triple("omega"), angular_acceleration=triple("omega", "_dot"))
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    """CSV t,u2_tip,u3_tip [s, m] of a driven simulation from rest."""
+    params = preset(args.preset)
+    damping = ModalDamping() if args.q is None else ModalDamping.uniform(args.q)
+    model = BeamModel.build(params, args.modes, damping=damping)
+    if args.drive_frequency == "resonance":
+        drive_rad_s = float(natural_frequencies_rad_s(params, 1, direction=3)[0])
+    else:
+        drive_rad_s = _finite_float(args.drive_frequency)
+        if drive_rad_s <= 0:
+            raise GyroSimError("--drive-frequency must be > 0 rad/s or 'resonance'")
+    drive = HarmonicDrive(args.drive_force, drive_rad_s, direction=3)
+    period = 2.0 * np.pi / drive_rad_s
+    time_s = np.arange(args.periods * args.samples_per_period + 1) * (period / args.samples_per_period)
+    result = simulate_reference(model, time_s, ramp_motion(_motion_from_args(args)), drive_forces(drive))
+    print("t,u2_tip,u3_tip")
+    for t, u2, u3 in zip(result.time_s, result.tip_u2_m, result.tip_u3_m):
+        print(f"{t:.12g},{u2:.12g},{u3:.12g}")
+    return 0
+
+
+def cmd_figures(args: argparse.Namespace) -> int:
+    """Write the Fig. 3/4 CSV and PNGs."""
+    from gyro_sim_ros.figures import figures_3_4
+    for path in figures_3_4(preset(args.preset), Path(args.out), args.omega1_max):
+        print(path)
+    return 0
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    """A short tour: Table 3 frequencies and a driven beam under omega1."""
+    params = preset("table3")
+    freqs = natural_frequencies_rad_s(params, 3)
+    print(f"Table 3 microgyroscope, r = M_L/(mL) = {params.mass_ratio:.4f}")
+    print("natural frequencies (Eq. 10) [rad/s]: " + ", ".join(f"{f:.1f}" for f in freqs))
+    model = BeamModel.build(params, 2, damping=ModalDamping.uniform(1000.0))
+    drive = HarmonicDrive(1e-9, float(freqs[0]))
+    period = 2 * np.pi / freqs[0]
+    time_s = np.linspace(0.0, 40 * period, 40 * 32 + 1)
+    for omega1 in (0.0, 20.0, 60.0):
+        run = simulate_reference(model, time_s, ramp_motion(BaseMotion(angular_velocity=(omega1, 0, 0))),
+                                 drive_forces(drive))
+        tail = slice(-32 * 5, None)
+        print(f"omega1 = {omega1:5.1f} rad/s: drive |u3| = {np.abs(run.tip_u3_m[tail]).max():.3e} m,"
+              f" sense |u2| = {np.abs(run.tip_u2_m[tail]).max():.3e} m after 40 periods")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``gyro-sim`` argument parser."""
+    parser = argparse.ArgumentParser(prog="gyro-sim", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    freq = sub.add_parser("frequency", help="closed-form frequencies vs omega1 (CSV, rad/s)",
+                          description="Frequencies of the first bending mode pair versus the base "
+                                      "rotation omega1 about the beam axis: CSV omega1,lower,upper [rad/s].")
+    _add_preset(freq)
+    freq.add_argument("--omega1", type=parse_range, default=parse_range("0:100:5"),
+                      help="start:stop:step (stop included), a,b,c or one value [rad/s]; default 0:100:5")
+    freq.add_argument("--model", choices=MODELS, default="paper",
+                      help="paper: Eq. (11); complete: with the centrifugal term; rotor: Eqs. (12)-(13)")
+    freq.add_argument("--mode", type=_positive_int, default=1, help="mode number k (default 1)")
+    freq.set_defaults(func=cmd_frequency)
+
+    modes = sub.add_parser("modes", help="Eq. (10) roots, frequencies and modal integrals (JSON)",
+                           description="Exact tip-mass modes: beta roots, natural frequencies [rad/s] "
+                                       "and modal integrals (SI), as JSON.")
+    _add_preset(modes)
+    modes.add_argument("--modes", type=_positive_int, default=3, help="number of modes (default 3)")
+    modes.set_defaults(func=cmd_modes)
+
+    sim = sub.add_parser("simulate", help="driven beam under base motion (CSV t,u2_tip,u3_tip)",
+                         description="Simulate the beam from rest, driven by F sin(w_d t) along a3 at the "
+                                     "tip, under constant base motion (a given rate makes its quantity grow "
+                                     "linearly). CSV t,u2_tip,u3_tip [s, m].")
+    _add_preset(sim)
+    sim.add_argument("--modes", type=_positive_int, default=2, help="modes per bending direction (default 2)")
+    sim.add_argument("--drive-force", type=_finite_float, default=10e-9, help="drive amplitude F [N]")
+    sim.add_argument("--drive-frequency", default="resonance",
+                     help="'resonance' (first Eq. 10 frequency of u3) or a value [rad/s]")
+    sim.add_argument("--periods", type=_positive_int, default=20, help="drive periods to simulate")
+    sim.add_argument("--samples-per-period", type=_positive_int, default=64, help="output samples per period")
+    sim.add_argument("--q", type=_finite_float, default=None, help="quality factor of every mode (default: undamped)")
+    for name, unit in (("omega", "rad/s"), ("v", "m/s")):
+        for i in (1, 2, 3):
+            sim.add_argument(f"--{name}{i}", type=_finite_float, default=0.0, help=f"{name}{i} [{unit}]")
+            sim.add_argument(f"--{name}{i}-dot", type=_finite_float, default=0.0,
+                             help=f"d{name}{i}/dt [{unit}/s], constant")
+    sim.add_argument("--solver", choices=["reference"], default="reference",
+                     help="reference: scipy solve_ivp DOP853")
+    sim.set_defaults(func=cmd_simulate)
+
+    fig = sub.add_parser("figures", help="write the paper's Figs. 3-4 (CSV + PNG)",
+                         description="Recompute Figs. 3 and 4 (beam vs rotor frequencies) as CSV and PNG.")
+    _add_preset(fig)
+    fig.set_defaults(preset="table1")
+    fig.add_argument("--out", default="out/figures", help="output folder (default out/figures)")
+    fig.add_argument("--omega1-max", type=_finite_float, default=100.0, help="largest omega1 [rad/s]")
+    fig.set_defaults(func=cmd_figures)
+
+    demo = sub.add_parser("demo", help="a short tour of the physics core",
+                          description="Print the Table 3 frequencies and a short driven simulation.")
+    demo.set_defaults(func=cmd_demo)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``gyro-sim``."""
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except GyroSimError as exc:
+        print(f"gyro-sim: error: {exc}", file=sys.stderr)
+        return 2
+    except BrokenPipeError:
+        return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

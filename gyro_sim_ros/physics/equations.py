@@ -1,0 +1,159 @@
+"""Assumed-mode equations of motion of the beam under general support motion.
+
+Derived with Lagrange's equations from the paper's energies (Eqs. 2-5, A.1-A.4)
+with u1 = 0 (axial strain ignored, Section 5) and u2 = phi^T q, u3 = phi^T p
+(Eq. 14). With x = [q; p] the corrected form of Eqs. (15)-(16) is
+
+    M x'' + (G + C) x' + K x = F
+
+    M = diag(Mb, Mb),            Mb = int m phi phi^T dx + M_L phi(L) phi(L)^T
+    G = 2 w1 [[0, -Mb], [Mb, 0]]                                (Coriolis, B1 + B2)
+    K = diag(K33 - (w1^2 + w3^2) Mb - f_D2 F1,                  (K1, K4-K7, F_D)
+             K22 - (w1^2 + w2^2) Mb - f_D3 F1)
+      + [[0, (w2 w3 - w1') Mb], [(w2 w3 + w1') Mb, 0]]          (K8 + K9; w1' once)
+    F = [f_S2 phi(L) - a2 S - (w3' + w1 w2) X;                  (F_S, R, T)
+         f_S3 phi(L) - a3 S - (w1 w3 - w2') X]
+
+with S = int m phi dx + M_L phi(L), X = int m x phi dx + M_L L phi(L),
+F1 = phi(L) phi(L)^T, K33 = E I33 int phi'' phi''^T dx (u2), K22 likewise (u3),
+and a = dV/dt + w x V - g the specific force at the base origin. C is the
+optional modal damping (``damping.py``). docs/ERRATA.md lists where the printed
+equations differ from this.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from gyro_sim_ros.physics.damping import ModalDamping, direction_damping_matrix
+from gyro_sim_ros.physics.forces import TipForces
+from gyro_sim_ros.physics.modes import ModalBasis, cantilever_basis, exact_basis
+from gyro_sim_ros.physics.motion import BaseMotion
+from gyro_sim_ros.physics.parameters import BeamParameters
+from gyro_sim_ros.errors import ParameterError
+
+__all__ = ["BaseMotion", "TipForces", "ModalSystem", "BeamModel", "assemble"]
+
+_NO_FORCES = TipForces()
+_AT_REST = BaseMotion()
+
+
+@dataclass(frozen=True, eq=False)
+class ModalSystem:
+    """Second-order modal equations M x'' + (G + C) x' + K x = F at one instant.
+
+    ``gyroscopic`` (G) is skew-symmetric, ``damping`` (C) symmetric; x = [q; p].
+    """
+
+    mass: np.ndarray
+    gyroscopic: np.ndarray
+    damping: np.ndarray
+    stiffness: np.ndarray
+    force: np.ndarray
+
+    def state_matrices(self) -> tuple[np.ndarray, np.ndarray]:
+        """First-order form y' = A y + b for y = [x; x'] (returns A, b)."""
+        size = len(self.force)
+        inv_mass = np.linalg.inv(self.mass)
+        a = np.zeros((2 * size, 2 * size))
+        a[:size, size:] = np.eye(size)
+        a[size:, :size] = -inv_mass @ self.stiffness
+        a[size:, size:] = -inv_mass @ (self.gyroscopic + self.damping)
+        b = np.concatenate([np.zeros(size), inv_mass @ self.force])
+        return a, b
+
+
+@dataclass(frozen=True, eq=False)
+class BeamModel:
+    """A beam, its assumed-mode basis and its damping: the parts that do not move.
+
+    Build it once (:meth:`build`), then call :meth:`system` for each base motion.
+    """
+
+    params: BeamParameters
+    basis: ModalBasis
+    damping_model: ModalDamping = ModalDamping()
+    centrifugal: bool = True
+
+    def __post_init__(self) -> None:
+        mb = self.basis.mass
+        k33 = self.basis.stiffness(self.params, 2)
+        k22 = self.basis.stiffness(self.params, 3)
+        zero = np.zeros_like(mb)
+        c2 = direction_damping_matrix(mb, k33, self.damping_model.quality_factor_u2)
+        c3 = direction_damping_matrix(mb, k22, self.damping_model.quality_factor_u3)
+        object.__setattr__(self, "_mb", mb)
+        object.__setattr__(self, "_mass", np.block([[mb, zero], [zero, mb]]))
+        object.__setattr__(self, "_structural", np.block([[k33, zero], [zero, k22]]))
+        object.__setattr__(self, "_skew", np.block([[zero, -mb], [mb, zero]]))
+        object.__setattr__(self, "_sym_coupling", np.block([[zero, mb], [mb, zero]]))
+        object.__setattr__(self, "_damping", np.block([[c2, zero], [zero, c3]]))
+        tip = self.basis.tip_shape
+        object.__setattr__(self, "_tip_outer", np.outer(tip, tip))
+
+    @classmethod
+    def build(cls, params: BeamParameters, n_modes: int = 2, *,
+              damping: ModalDamping = ModalDamping(), basis: str = "exact",
+              centrifugal: bool = True) -> "BeamModel":
+        """Model with ``n_modes`` modes per direction; ``basis`` is 'exact' or 'cantilever'."""
+        builders = {"exact": exact_basis, "cantilever": cantilever_basis}
+        if basis not in builders:
+            raise ParameterError(f"basis must be one of {sorted(builders)}, got {basis!r}")
+        return cls(params, builders[basis](params, n_modes), damping, centrifugal)
+
+    @property
+    def n_modes(self) -> int:
+        """Assumed modes per bending direction (the state has 4 n entries)."""
+        return self.basis.n_modes
+
+    @property
+    def mass(self) -> np.ndarray:
+        """M = diag(Mb, Mb) [kg]."""
+        return self._mass
+
+    @property
+    def structural_stiffness(self) -> np.ndarray:
+        """K1 = diag(E I33 int phi''phi'', E I22 int phi''phi'') [N/m]."""
+        return self._structural
+
+    @property
+    def damping(self) -> np.ndarray:
+        """Dissipative modal damping matrix C [N s/m]."""
+        return self._damping
+
+    def system(self, motion: BaseMotion = _AT_REST, forces: TipForces = _NO_FORCES) -> ModalSystem:
+        """Assemble M, G, C, K, F for ``motion`` and ``forces`` (module docstring)."""
+        w1, w2, w3 = motion.angular_velocity
+        dw1, dw2, dw3 = motion.angular_acceleration
+        n = self.n_modes
+        mb = self._mb
+        spin_sq = w1 * w1 if self.centrifugal else 0.0
+        stiffness = self._structural.copy()
+        stiffness[:n, :n] -= (spin_sq + w3 * w3) * mb + forces.spring_n_per_m[0] * self._tip_outer
+        stiffness[n:, n:] -= (spin_sq + w2 * w2) * mb + forces.spring_n_per_m[1] * self._tip_outer
+        stiffness += w2 * w3 * self._sym_coupling + dw1 * self._skew.T
+        return ModalSystem(
+            mass=self._mass,
+            gyroscopic=2.0 * w1 * self._skew,
+            damping=self._damping,
+            stiffness=stiffness,
+            force=self.force(motion, forces),
+        )
+
+    def force(self, motion: BaseMotion, forces: TipForces = _NO_FORCES) -> np.ndarray:
+        """F of the module docstring [N]: tip force, specific force and rotation terms."""
+        w1, w2, w3 = motion.angular_velocity
+        dw1, dw2, dw3 = motion.angular_acceleration
+        a = motion.specific_force
+        s, x, tip = self.basis.first_moment, self.basis.second_moment, self.basis.tip_shape
+        f2 = forces.sense_force_n[0] * tip - a[1] * s - (dw3 + w1 * w2) * x
+        f3 = forces.sense_force_n[1] * tip - a[2] * s - (w1 * w3 - dw2) * x
+        return np.concatenate([f2, f3])
+
+
+def assemble(params: BeamParameters, basis: ModalBasis, motion: BaseMotion = _AT_REST,
+             forces: TipForces = _NO_FORCES, damping: ModalDamping = ModalDamping()) -> ModalSystem:
+    """Assemble the modal equations for one instant (see :class:`BeamModel`)."""
+    return BeamModel(params, basis, damping).system(motion, forces)

@@ -1,0 +1,71 @@
+"""Base (support) motion of the beam, in the sensor frame a1 a2 a3 (a1 along the beam).
+
+The beam's equations (Eqs. 2, 15-16) need the base-origin velocity V and the
+angular velocity omega with their rates, all as components in the moving frame.
+Only one combination of V, dV/dt and omega reaches the beam: the acceleration of
+the base origin, dV/dt + omega x V (the R1/R2 terms of Eq. 16). A uniform gravity
+field acts like a base acceleration of -g, so the beam is forced by the *specific
+force* dV/dt + omega x V - g, which is what an accelerometer at the root reads.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from gyro_sim_ros.physics.validation import finite_vector
+
+_ZERO3 = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True, eq=False)
+class BaseMotion:
+    """Base motion at one instant (all vectors are moving-frame components, SI).
+
+    Attributes
+    ----------
+    velocity : array (3,)
+        V, velocity of the base origin O' [m/s].
+    acceleration : array (3,)
+        dV_i/dt, time derivative of the moving-frame components of V [m/s^2].
+    angular_velocity : array (3,)
+        omega, angular velocity of the base [rad/s]; omega[0] = omega1 is the
+        measured rate about the beam axis.
+    angular_acceleration : array (3,)
+        d omega_i / dt [rad/s^2].
+    gravity : array (3,)
+        Gravitational acceleration g in the moving frame [m/s^2] (zero by default,
+        as in the paper).
+    """
+
+    velocity: np.ndarray = field(default=_ZERO3)
+    acceleration: np.ndarray = field(default=_ZERO3)
+    angular_velocity: np.ndarray = field(default=_ZERO3)
+    angular_acceleration: np.ndarray = field(default=_ZERO3)
+    gravity: np.ndarray = field(default=_ZERO3)
+
+    def __post_init__(self) -> None:
+        for name in ("velocity", "acceleration", "angular_velocity",
+                     "angular_acceleration", "gravity"):
+            object.__setattr__(self, name, finite_vector(name, getattr(self, name), 3))
+
+    @property
+    def origin_acceleration(self) -> np.ndarray:
+        """Acceleration of the base origin, dV/dt + omega x V [m/s^2] (R1 of Eq. 16)."""
+        return self.acceleration + np.cross(self.angular_velocity, self.velocity)
+
+    @property
+    def specific_force(self) -> np.ndarray:
+        """dV/dt + omega x V - g [m/s^2]: the one linear input that forces the beam."""
+        return self.origin_acceleration - self.gravity
+
+    def advanced(self, duration_s: float) -> "BaseMotion":
+        """The motion after ``duration_s`` with dV/dt and d omega/dt held constant."""
+        return BaseMotion(
+            velocity=self.velocity + self.acceleration * duration_s,
+            acceleration=self.acceleration,
+            angular_velocity=self.angular_velocity + self.angular_acceleration * duration_s,
+            angular_acceleration=self.angular_acceleration,
+            gravity=self.gravity,
+        )
