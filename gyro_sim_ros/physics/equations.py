@@ -133,7 +133,7 @@ class BeamModel:
         stiffness = self._structural.copy()
         stiffness[:n, :n] -= (spin_sq + w3 * w3) * mb + forces.spring_n_per_m[0] * self._tip_outer
         stiffness[n:, n:] -= (spin_sq + w2 * w2) * mb + forces.spring_n_per_m[1] * self._tip_outer
-        stiffness += w2 * w3 * self._sym_coupling + dw1 * self._skew.T
+        stiffness += w2 * w3 * self._sym_coupling + dw1 * self._skew
         return ModalSystem(
             mass=self._mass,
             gyroscopic=2.0 * w1 * self._skew,
