@@ -84,14 +84,31 @@ class BeamModel:
         zero = np.zeros_like(mb)
         c2 = direction_damping_matrix(mb, k33, self.damping_model.quality_factor_u2)
         c3 = direction_damping_matrix(mb, k22, self.damping_model.quality_factor_u3)
-        object.__setattr__(self, "_mb", mb)
+        tip_outer = np.outer(self.basis.tip_shape, self.basis.tip_shape)
+        skew = np.block([[zero, -mb], [mb, zero]])
+        stiffness_terms = np.array([
+            np.block([[k33, zero], [zero, k22]]),          # K1
+            -np.block([[mb, zero], [zero, zero]]),         # centrifugal softening of u2
+            -np.block([[zero, zero], [zero, mb]]),         # centrifugal softening of u3
+            -np.block([[tip_outer, zero], [zero, zero]]),  # electrostatic spring f_D2
+            -np.block([[zero, zero], [zero, tip_outer]]),  # electrostatic spring f_D3
+            np.block([[zero, mb], [mb, zero]]),            # w2 w3 coupling
+            skew,                                          # angular acceleration w1'
+        ])
+        s, x, tip, nil = (self.basis.first_moment, self.basis.second_moment,
+                          self.basis.tip_shape, np.zeros(self.basis.n_modes))
+        force_terms = np.array([
+            np.concatenate([tip, nil]), np.concatenate([nil, tip]),      # f_S2, f_S3
+            np.concatenate([-s, nil]), np.concatenate([nil, -s]),        # specific force a2, a3
+            np.concatenate([-x, nil]), np.concatenate([nil, -x]),        # w3'+w1 w2, w1 w3-w2'
+        ])
         object.__setattr__(self, "_mass", np.block([[mb, zero], [zero, mb]]))
-        object.__setattr__(self, "_structural", np.block([[k33, zero], [zero, k22]]))
-        object.__setattr__(self, "_skew", np.block([[zero, -mb], [mb, zero]]))
-        object.__setattr__(self, "_sym_coupling", np.block([[zero, mb], [mb, zero]]))
+        object.__setattr__(self, "_skew", skew)
         object.__setattr__(self, "_damping", np.block([[c2, zero], [zero, c3]]))
-        tip = self.basis.tip_shape
-        object.__setattr__(self, "_tip_outer", np.outer(tip, tip))
+        object.__setattr__(self, "_stiffness_terms", stiffness_terms)
+        object.__setattr__(self, "_force_terms", force_terms)
+        for array in (self._mass, self._skew, self._damping, stiffness_terms, force_terms):
+            array.setflags(write=False)
 
     @classmethod
     def build(cls, params: BeamParameters, n_modes: int = 2, *,
@@ -116,41 +133,77 @@ class BeamModel:
     @property
     def structural_stiffness(self) -> np.ndarray:
         """K1 = diag(E I33 int phi''phi'', E I22 int phi''phi'') [N/m]."""
-        return self._structural
+        return self._stiffness_terms[0]
 
     @property
     def damping(self) -> np.ndarray:
         """Dissipative modal damping matrix C [N s/m]."""
         return self._damping
 
+    @property
+    def coriolis_unit(self) -> np.ndarray:
+        """[[0, -Mb], [Mb, 0]]: G = 2 w1 times this; w1' times it enters K."""
+        return self._skew
+
+    @property
+    def stiffness_terms(self) -> np.ndarray:
+        """The seven matrices whose sum weighted by :func:`stiffness_coefficients` is K."""
+        return self._stiffness_terms
+
+    @property
+    def force_terms(self) -> np.ndarray:
+        """The six vectors whose sum weighted by :func:`force_coefficients` is F."""
+        return self._force_terms
+
     def system(self, motion: BaseMotion = _AT_REST, forces: TipForces = _NO_FORCES) -> ModalSystem:
         """Assemble M, G, C, K, F for ``motion`` and ``forces`` (module docstring)."""
-        w1, w2, w3 = motion.angular_velocity
-        dw1, dw2, dw3 = motion.angular_acceleration
-        n = self.n_modes
-        mb = self._mb
-        spin_sq = w1 * w1 if self.centrifugal else 0.0
-        stiffness = self._structural.copy()
-        stiffness[:n, :n] -= (spin_sq + w3 * w3) * mb + forces.spring_n_per_m[0] * self._tip_outer
-        stiffness[n:, n:] -= (spin_sq + w2 * w2) * mb + forces.spring_n_per_m[1] * self._tip_outer
-        stiffness += w2 * w3 * self._sym_coupling + dw1 * self._skew
+        w = motion.angular_velocity
+        k_coeffs = stiffness_coefficients(w, motion.angular_acceleration,
+                                          forces.spring_n_per_m, self.centrifugal)
         return ModalSystem(
             mass=self._mass,
-            gyroscopic=2.0 * w1 * self._skew,
+            gyroscopic=2.0 * w[0] * self._skew,
             damping=self._damping,
-            stiffness=stiffness,
+            stiffness=np.tensordot(k_coeffs, self._stiffness_terms, axes=1),
             force=self.force(motion, forces),
         )
 
     def force(self, motion: BaseMotion, forces: TipForces = _NO_FORCES) -> np.ndarray:
         """F of the module docstring [N]: tip force, specific force and rotation terms."""
-        w1, w2, w3 = motion.angular_velocity
-        dw1, dw2, dw3 = motion.angular_acceleration
-        a = motion.specific_force
-        s, x, tip = self.basis.first_moment, self.basis.second_moment, self.basis.tip_shape
-        f2 = forces.sense_force_n[0] * tip - a[1] * s - (dw3 + w1 * w2) * x
-        f3 = forces.sense_force_n[1] * tip - a[2] * s - (w1 * w3 - dw2) * x
-        return np.concatenate([f2, f3])
+        f_coeffs = force_coefficients(motion.angular_velocity, motion.angular_acceleration,
+                                      motion.specific_force, forces.sense_force_n)
+        return f_coeffs @ self._force_terms
+
+
+def stiffness_coefficients(angular_velocity: np.ndarray, angular_acceleration: np.ndarray,
+                           spring_n_per_m: np.ndarray, centrifugal: bool = True) -> np.ndarray:
+    """Weights of :attr:`BeamModel.stiffness_terms` (last axis 7; inputs may be stacked).
+
+    [1, w1^2 + w3^2, w1^2 + w2^2, f_D2, f_D3, w2 w3, w1'] (w1^2 dropped if not ``centrifugal``).
+    """
+    w = np.asarray(angular_velocity, dtype=float)
+    dw = np.asarray(angular_acceleration, dtype=float)
+    spring = np.asarray(spring_n_per_m, dtype=float)
+    w1, w2, w3 = w[..., 0], w[..., 1], w[..., 2]
+    spin_sq = w1 * w1 if centrifugal else np.zeros_like(w1)
+    return np.stack([np.ones_like(w1), spin_sq + w3 * w3, spin_sq + w2 * w2,
+                     spring[..., 0] * np.ones_like(w1), spring[..., 1] * np.ones_like(w1),
+                     w2 * w3, dw[..., 0]], axis=-1)
+
+
+def force_coefficients(angular_velocity: np.ndarray, angular_acceleration: np.ndarray,
+                       specific_force: np.ndarray, tip_force_n: np.ndarray) -> np.ndarray:
+    """Weights of :attr:`BeamModel.force_terms` (last axis 6; inputs may be stacked).
+
+    [f_S2, f_S3, a2, a3, w3' + w1 w2, w1 w3 - w2'] with a the specific force.
+    """
+    w = np.asarray(angular_velocity, dtype=float)
+    dw = np.asarray(angular_acceleration, dtype=float)
+    a = np.asarray(specific_force, dtype=float)
+    f = np.asarray(tip_force_n, dtype=float)
+    ones = np.ones_like(w[..., 0])
+    return np.stack([f[..., 0] * ones, f[..., 1] * ones, a[..., 1], a[..., 2],
+                     dw[..., 2] + w[..., 0] * w[..., 1], w[..., 0] * w[..., 2] - dw[..., 1]], axis=-1)
 
 
 def assemble(params: BeamParameters, basis: ModalBasis, motion: BaseMotion = _AT_REST,

@@ -1,0 +1,534 @@
+"""Tests of gyro_sim_ros.input_motion (pure: no rclpy, no messages).
+
+The mounting transform is checked against an independent ground truth: an
+analytic rigid-body trajectory (attitude and position in a z-up world frame)
+whose body-frame velocities, accelerations and specific force are obtained by
+4th-order central finite differences, with scipy's rotation for the mounting.
+"""
+import math
+import os
+import random
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from conftest import REPO_ROOT
+from gyro_sim_ros.errors import InputError, ParameterError
+from gyro_sim_ros.input_motion import (
+    STANDARD_GRAVITY_M_S2, GravityMode, MotionEstimator, MotionLimits, MotionSample,
+    Mounting, RawSample, Rejection, RejectReason, gravity_in_body, quaternion_from_rpy,
+    quaternion_to_matrix)
+from gyro_sim_ros.physics.motion import BaseMotion
+
+G_WORLD = np.array([0.0, 0.0, -STANDARD_GRAVITY_M_S2])
+
+
+# --------------------------------------------------------------------------- #
+# Ground truth of a rigid-body trajectory by finite differences
+# --------------------------------------------------------------------------- #
+def _d(f, t, h=1e-3):
+    """4th-order central difference of a (vector/matrix valued) function."""
+    return (-f(t + 2 * h) + 8 * f(t + h) - 8 * f(t - h) + f(t - 2 * h)) / (12 * h)
+
+
+def _attitude(t):
+    """Body (input frame B) -> world rotation matrix C(t)."""
+    roll = 0.3 * math.sin(1.3 * t)
+    pitch = 0.2 * math.cos(0.7 * t) + 0.1
+    yaw = 0.5 * t + 0.4 * math.sin(0.9 * t)
+    return Rotation.from_euler('ZYX', [yaw, pitch, roll]).as_matrix()
+
+
+def _position(t):
+    """World position of the input-frame origin O."""
+    return np.array([3.0 * t + math.sin(t), 2.0 * math.cos(0.5 * t), 0.3 * t * t])
+
+
+def _vee(skew):
+    return np.array([skew[2, 1] - skew[1, 2], skew[0, 2] - skew[2, 0],
+                     skew[1, 0] - skew[0, 1]]) / 2.0
+
+
+def _frame_motion(attitude, position):
+    """Functions of t giving the body-frame V, dV/dt, omega, omega_dot, g, f of a frame."""
+    def omega(t):
+        return _vee(attitude(t).T @ _d(attitude, t))
+
+    def velocity(t):
+        return attitude(t).T @ _d(position, t)
+
+    def specific_force(t):
+        accel_world = _d(lambda s: _d(position, s), t)
+        return attitude(t).T @ (accel_world - G_WORLD)
+
+    return {
+        'velocity': velocity,
+        'acceleration': lambda t: _d(velocity, t),
+        'angular_velocity': omega,
+        'angular_acceleration': lambda t: _d(omega, t),
+        'gravity': lambda t: attitude(t).T @ G_WORLD,
+        'specific_force': specific_force,
+    }
+
+
+MOUNT_Q = Rotation.from_euler('xyz', [0.4, -1.1, 2.3]).as_quat()  # (x, y, z, w)
+LEVER = np.array([0.4, -0.25, 0.15])
+
+
+@pytest.mark.parametrize('t', [0.0, 0.37, 1.9, 4.2])
+def test_mounting_transform_matches_rigid_body_finite_differences(t):
+    r_mount = Rotation.from_quat(MOUNT_Q).as_matrix()  # IMU -> input components
+    body = _frame_motion(_attitude, _position)
+    imu = _frame_motion(lambda s: _attitude(s) @ r_mount,
+                        lambda s: _position(s) + _attitude(s) @ LEVER)
+    motion_o = BaseMotion(**{k: body[k](t) for k in
+                             ('velocity', 'acceleration', 'angular_velocity',
+                              'angular_acceleration', 'gravity')})
+    # Self-check of the ground truth: f = dV/dt + omega x V - g at O.
+    np.testing.assert_allclose(motion_o.specific_force, body['specific_force'](t), atol=1e-7)
+
+    motion_p = Mounting(rotation=MOUNT_Q, lever_arm_m=LEVER).transform(motion_o)
+    for name in ('velocity', 'acceleration', 'angular_velocity', 'angular_acceleration',
+                 'gravity'):
+        np.testing.assert_allclose(getattr(motion_p, name), imu[name](t), atol=1e-7,
+                                   err_msg=name)
+    np.testing.assert_allclose(motion_p.specific_force, imu['specific_force'](t), atol=1e-7)
+    # and the textbook lever-arm formula, in input-frame components
+    w, w_dot = motion_o.angular_velocity, motion_o.angular_acceleration
+    f_p = motion_o.specific_force + np.cross(w_dot, LEVER) + np.cross(w, np.cross(w, LEVER))
+    np.testing.assert_allclose(r_mount @ motion_p.specific_force, f_p, atol=1e-9)
+
+
+def test_identity_mounting_is_identity():
+    m = BaseMotion(velocity=(1, 2, 3), acceleration=(4, 5, 6), angular_velocity=(0.1, 0.2, 0.3),
+                   angular_acceleration=(0.4, 0.5, 0.6), gravity=(0, 0, -9.8))
+    out = Mounting().transform(m)
+    for name in ('velocity', 'acceleration', 'angular_velocity', 'angular_acceleration',
+                 'gravity'):
+        np.testing.assert_array_equal(getattr(out, name), getattr(m, name))
+
+
+def test_quaternion_conventions_match_scipy():
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        q = Rotation.random(random_state=rng).as_quat()
+        np.testing.assert_allclose(quaternion_to_matrix(q), Rotation.from_quat(q).as_matrix(),
+                                   atol=1e-12)
+        rpy = rng.uniform(-3, 3, 3)
+        np.testing.assert_allclose(  # 'xyz' lower case = extrinsic = Rz Ry Rx (URDF, tf2 setRPY)
+            quaternion_to_matrix(quaternion_from_rpy(*rpy)),
+            Rotation.from_euler('xyz', rpy).as_matrix(), atol=1e-12)
+    np.testing.assert_allclose(Mounting.from_rpy(0.1, 0.2, 0.3, (1, 2, 3)).matrix,
+                               Rotation.from_euler('xyz', [0.1, 0.2, 0.3]).as_matrix(),
+                               atol=1e-12)
+
+
+def test_gravity_in_body():
+    g = STANDARD_GRAVITY_M_S2
+    np.testing.assert_allclose(gravity_in_body((0, 0, 0, 1)), (0, 0, -g))
+    # rolled +90 deg: body y points up, so gravity is along -y (accelerometer y reads +g)
+    np.testing.assert_allclose(gravity_in_body(quaternion_from_rpy(math.pi / 2, 0, 0)),
+                               (0, -g, 0), atol=1e-12)
+    # pitched +90 deg (nose down in REP 103): body x points down, gravity along +x
+    np.testing.assert_allclose(gravity_in_body(quaternion_from_rpy(0, math.pi / 2, 0)),
+                               (g, 0, 0), atol=1e-12)
+    # yaw does not change gravity
+    np.testing.assert_allclose(gravity_in_body(quaternion_from_rpy(0, 0, 1.234)), (0, 0, -g),
+                               atol=1e-12)
+
+
+# --------------------------------------------------------------------------- #
+# Configuration validation
+# --------------------------------------------------------------------------- #
+@pytest.mark.parametrize('field', ['max_angular_rate_rad_s', 'max_angular_accel_rad_s2',
+                                   'max_speed_m_s', 'max_specific_force_m_s2', 'max_gap_s',
+                                   'min_spacing_s'])
+@pytest.mark.parametrize('bad', [0.0, -1.0, math.nan, math.inf, 'x', True])
+def test_motion_limits_validation_names_field(field, bad):
+    with pytest.raises(ParameterError, match=field):
+        MotionLimits(**{field: bad})
+
+
+def test_motion_limits_spacing_below_gap():
+    with pytest.raises(ParameterError, match='min_spacing_s'):
+        MotionLimits(max_gap_s=0.01, min_spacing_s=0.01)
+    limits = MotionLimits(max_gap_s=1, min_spacing_s=0.5)
+    assert isinstance(limits.max_gap_s, float)
+
+
+def test_mounting_validation_and_normalisation():
+    m = Mounting(rotation=(0.0, 0.0, 0.7071, 0.7071))  # as typed in a YAML file
+    assert abs(np.linalg.norm(m.rotation) - 1.0) < 1e-15
+    np.testing.assert_allclose(m.matrix @ [1, 0, 0], [0, 1, 0], atol=1e-12)
+    assert not m.rotation.flags.writeable and not m.lever_arm_m.flags.writeable
+    with pytest.raises(ParameterError, match='rotation'):
+        Mounting(rotation=(0, 0, 0, 0))
+    with pytest.raises(ParameterError, match='rotation'):
+        Mounting(rotation=(0, 0, 0, 2))
+    with pytest.raises(ParameterError, match='rotation'):
+        Mounting(rotation=(0, 0, 1))
+    with pytest.raises(ParameterError, match='rotation'):
+        Mounting(rotation=(0, 0, math.nan, 1))
+    with pytest.raises(ParameterError, match='lever_arm_m'):
+        Mounting(lever_arm_m=(0, math.inf, 0))
+    with pytest.raises(ParameterError, match='roll'):
+        Mounting.from_rpy(math.nan, 0, 0)
+
+
+def test_estimator_argument_validation():
+    with pytest.raises(ParameterError, match='derivative_cutoff_hz'):
+        MotionEstimator(derivative_cutoff_hz=0.0)
+    with pytest.raises(ParameterError, match='gravity_mode'):
+        MotionEstimator(gravity_mode='level')
+    with pytest.raises(ParameterError, match='limits'):
+        MotionEstimator(limits={})
+    MotionEstimator(derivative_cutoff_hz=math.inf)
+
+
+def test_raw_sample_shape_checked():
+    with pytest.raises(InputError, match='angular_velocity'):
+        RawSample(1.0, (1, 2))
+    with pytest.raises(InputError, match='orientation'):
+        RawSample(1.0, (1, 2, 3), orientation=(0, 0, 1))
+    with pytest.raises(InputError, match='stamp_s'):
+        RawSample('now', (1, 2, 3))
+    s = RawSample(1.0, (math.nan, 0, 0))  # values are not checked here
+    assert math.isnan(s.angular_velocity[0])
+
+
+# --------------------------------------------------------------------------- #
+# Estimator: rejections
+# --------------------------------------------------------------------------- #
+def _twist(t, w=(0.0, 0.0, 0.1), v=(1.0, 0.0, 0.0), frame='base_link', **kw):
+    return RawSample(stamp_s=t, angular_velocity=w, linear_velocity=v, frame_id=frame, **kw)
+
+
+def _assert_rejected(est, sample, reason):
+    before_state = (est.last_stamp_s, est.accepted)
+    result = est.push(sample)
+    assert isinstance(result, Rejection), result
+    assert result.reason is reason, result
+    assert result.detail
+    assert (est.last_stamp_s, est.accepted) == before_state
+
+
+def test_each_rejection_reason_is_triggered_and_counted():
+    est = MotionEstimator(expected_frame_id='base_link')
+    assert set(est.counts) == set(RejectReason) and not any(est.counts.values())
+    assert isinstance(est.push(_twist(10.0)), MotionSample)
+    cases = [
+        (RawSample(10.1, None, frame_id='base_link'), RejectReason.MISSING_DATA),
+        (_twist(10.1, w=(math.nan, 0, 0)), RejectReason.NON_FINITE),
+        (_twist(10.1, v=(0, math.inf, 0)), RejectReason.NON_FINITE),
+        (_twist(math.nan), RejectReason.NON_FINITE),
+        (_twist(10.1, orientation=(0, 0, math.nan, 1)), RejectReason.NON_FINITE),
+        (_twist(10.1, w=(0, 0, 150.0)), RejectReason.ABSURD_MAGNITUDE),
+        (_twist(10.1, v=(1e4, 0, 0)), RejectReason.ABSURD_MAGNITUDE),
+        (_twist(10.1, w=(1e200, 1e200, 0)), RejectReason.ABSURD_MAGNITUDE),  # norm overflows
+        (RawSample(10.1, (0, 0, 0), specific_force=(0, 0, 60 * 9.81), frame_id='base_link'),
+         RejectReason.ABSURD_MAGNITUDE),
+        (_twist(10.1, orientation=(0, 0, 0, 1.5)), RejectReason.INVALID_ORIENTATION),
+        (_twist(0.0), RejectReason.MISSING_STAMP),
+        (_twist(-3.0), RejectReason.MISSING_STAMP),
+        (_twist(10.1, frame='odom'), RejectReason.FRAME_MISMATCH),
+        (_twist(10.1, frame=''), RejectReason.FRAME_MISMATCH),
+        (_twist(10.0), RejectReason.DUPLICATE_STAMP),
+        (_twist(9.99), RejectReason.OUT_OF_ORDER),
+        (_twist(10.0 + 1e-6), RejectReason.FLOOD),
+    ]
+    for sample, reason in cases:
+        _assert_rejected(est, sample, reason)
+    expected = {reason: sum(1 for _, r in cases if r is reason) for reason in RejectReason}
+    assert est.counts == expected
+    assert all(expected.values()), 'every reason exercised'
+    assert est.rejected == len(cases) and est.accepted == 1
+    # counts is a copy
+    est.counts[RejectReason.FLOOD] = 99
+    assert est.counts[RejectReason.FLOOD] == 1
+    # still working afterwards, and the leading '/' of a frame is ignored
+    assert isinstance(est.push(_twist(10.01, frame='/base_link')), MotionSample)
+
+
+def test_frame_check_skipped_without_header_or_expectation():
+    est = MotionEstimator(expected_frame_id='base_link')
+    assert isinstance(est.push(_twist(1.0, frame=None)), MotionSample)  # Twist: no header
+    est = MotionEstimator(expected_frame_id=None)
+    assert isinstance(est.push(_twist(1.0, frame='anything')), MotionSample)
+
+
+def test_rejections_leave_state_exactly_unchanged():
+    """Interleaving rejected samples changes no accepted output, bit for bit."""
+    clean, noisy = MotionEstimator(), MotionEstimator()
+    bad = [_twist(0.0), _twist(math.inf), _twist(2.0, w=(500, 0, 0)),
+           _twist(2.0, w=(0, math.nan, 0)), _twist(2.0, orientation=(0, 0, 0, 3)),
+           RawSample(2.0, None)]
+    t, previous = 1.0, None
+    for k in range(100):
+        t += 0.01 + 0.004 * math.sin(k)
+        sample = _twist(t, w=(0.1 * t * t, 0.0, math.cos(t)), v=(2 * t, 0, 0))
+        a = clean.push(sample)
+        for b in bad:
+            assert isinstance(noisy.push(b), Rejection)
+        if previous is not None:
+            for stale in (_twist(previous - 0.005), _twist(previous),
+                          _twist(previous + 1e-6)):  # out of order, duplicate, flood
+                assert isinstance(noisy.push(stale), Rejection)
+        b = noisy.push(sample)
+        previous = t
+        assert isinstance(a, MotionSample) and isinstance(b, MotionSample)
+        for name in ('velocity', 'acceleration', 'angular_velocity', 'angular_acceleration',
+                     'gravity'):
+            np.testing.assert_array_equal(getattr(a.motion, name), getattr(b.motion, name))
+    assert noisy.accepted == clean.accepted == 100
+    assert noisy.rejected == 100 * len(bad) + 99 * 3
+
+
+# --------------------------------------------------------------------------- #
+# Estimator: derivatives, gaps, gravity
+# --------------------------------------------------------------------------- #
+def _irregular_stamps(n, t0=100.0, seed=1):
+    rng = random.Random(seed)
+    t, out = t0, []
+    for _ in range(n):
+        out.append(t)
+        t += rng.uniform(0.002, 0.05)  # all below max_gap_s = 0.1
+    return out
+
+
+def test_constant_input_gives_exactly_zero_derivatives():
+    est = MotionEstimator(derivative_cutoff_hz=15.0)
+    w, v = (0.3, -0.2, 1.7), (4.0, 0.5, -0.1)
+    for t in _irregular_stamps(300):
+        out = est.push(_twist(t, w=w, v=v))
+        assert isinstance(out, MotionSample)
+        assert np.all(out.motion.angular_acceleration == 0.0)
+        assert np.all(out.motion.acceleration == 0.0)
+        np.testing.assert_array_equal(out.motion.angular_velocity, w)
+        np.testing.assert_array_equal(out.motion.velocity, v)
+    assert est.gap_count == 0
+
+
+@pytest.mark.parametrize('cutoff', [2.0, 20.0, math.inf])
+def test_ramp_gives_slope_with_irregular_spacing(cutoff):
+    a_w = np.array([0.5, -1.25, 2.0])    # rad/s^2
+    a_v = np.array([1.5, 0.0, -0.75])    # m/s^2
+    est = MotionEstimator(derivative_cutoff_hz=cutoff)
+    errors = []
+    for k, t in enumerate(_irregular_stamps(400, t0=3.0)):
+        tau = t - 3.0
+        out = est.push(_twist(t, w=0.01 + a_w * tau, v=1.0 + a_v * tau))
+        assert isinstance(out, MotionSample)
+        if k == 0:
+            assert out.restarted and np.all(out.motion.angular_acceleration == 0.0)
+        errors.append(np.linalg.norm(out.motion.angular_acceleration - a_w))
+        if k > 300:
+            np.testing.assert_allclose(out.motion.angular_acceleration, a_w, atol=1e-9)
+            np.testing.assert_allclose(out.motion.acceleration, a_v, atol=1e-9)
+    # converging monotonically (the filter error decays geometrically)
+    assert all(e2 <= e1 + 1e-12 for e1, e2 in zip(errors[1:], errors[2:]))
+    if math.isinf(cutoff):
+        assert errors[1] < 1e-9  # no smoothing: the exact difference at once
+
+
+def test_filter_step_matches_first_order_formula():
+    fc = 10.0
+    est = MotionEstimator(derivative_cutoff_hz=fc)
+    est.push(_twist(1.0, w=(0, 0, 0)))
+    dt = 0.02
+    out = est.push(_twist(1.0 + dt, w=(0, 0, 0.1)))
+    alpha = dt / (dt + 1 / (2 * math.pi * fc))
+    assert out.motion.angular_acceleration[2] == pytest.approx(alpha * 0.1 / dt, rel=1e-12)
+
+
+def test_gap_resets_filter_and_is_counted():
+    est = MotionEstimator(limits=MotionLimits(max_gap_s=0.1))
+    for k in range(20):
+        est.push(_twist(1.0 + 0.01 * k, w=(0, 0, 0.5 * 0.01 * k)))
+    before = est.push(_twist(1.2, w=(0, 0, 0.1)))
+    assert before.motion.angular_acceleration[2] > 0.1
+    out = est.push(_twist(1.5, w=(0, 0, 5.0)))  # 0.3 s gap and a jump
+    assert isinstance(out, MotionSample) and out.restarted
+    assert np.all(out.motion.angular_acceleration == 0.0)
+    assert est.gap_count == 1
+    out = est.push(_twist(1.51, w=(0, 0, 5.0)))  # differenced against 1.5, not 1.2
+    assert not out.restarted and np.all(out.motion.angular_acceleration == 0.0)
+    # a spacing of exactly max_gap_s is not a gap (binary-exact stamps)
+    est = MotionEstimator(limits=MotionLimits(max_gap_s=0.125))
+    est.push(_twist(2.0))
+    assert not est.push(_twist(2.125)).restarted
+    assert est.push(_twist(2.25 + 2**-40)).restarted
+    assert est.gap_count == 1
+
+
+def test_is_stale_and_reset():
+    est = MotionEstimator(limits=MotionLimits(max_gap_s=0.1))
+    assert est.is_stale(0.0) and est.last_stamp_s is None
+    est.push(_twist(5.0))
+    assert est.last_stamp_s == 5.0
+    assert not est.is_stale(5.05) and not est.is_stale(4.0)
+    assert est.is_stale(5.2) and est.is_stale(math.nan)
+    _assert_rejected(est, _twist(1.0), RejectReason.OUT_OF_ORDER)  # e.g. a bag looped
+    est.reset()
+    out = est.push(_twist(1.0))
+    assert isinstance(out, MotionSample) and out.restarted
+    assert est.counts[RejectReason.OUT_OF_ORDER] == 1 and est.accepted == 2
+
+
+def test_derivative_steps_are_clipped_and_counted():
+    limits = MotionLimits(max_angular_accel_rad_s2=100.0, max_specific_force_m_s2=50.0)
+    est = MotionEstimator(limits=limits, derivative_cutoff_hz=math.inf)
+    est.push(_twist(1.0, w=(0, 0, 0), v=(0, 0, 0)))
+    out = est.push(_twist(1.001, w=(0, 0, 3.0), v=(0, 4.0, 0)))  # 3000 rad/s^2, 4000 m/s^2
+    assert isinstance(out, MotionSample)
+    np.testing.assert_allclose(out.motion.angular_acceleration, (0, 0, 100.0))
+    np.testing.assert_allclose(out.motion.acceleration, (0, 50.0, 0))
+    assert est.saturated == 1 and est.rejected == 0
+    out = est.push(_twist(1.002, w=(0, 0, 3.0), v=(0, 4.0, 0)))  # steady again
+    assert np.all(out.motion.angular_acceleration == 0) and est.saturated == 1
+
+
+def test_gravity_models_for_twist_inputs():
+    g = STANDARD_GRAVITY_M_S2
+    level = MotionEstimator(gravity_mode=GravityMode.from_assume_level(True))
+    zero = MotionEstimator(gravity_mode=GravityMode.from_assume_level(False))
+    np.testing.assert_array_equal(level.push(_twist(1.0)).motion.gravity, (0, 0, -g))
+    np.testing.assert_array_equal(zero.push(_twist(1.0)).motion.gravity, (0, 0, 0))
+    q = quaternion_from_rpy(math.pi / 2, 0, 0)  # orientation known: used by both modes
+    for est in (level, zero):
+        out = est.push(_twist(1.01, orientation=q))
+        np.testing.assert_allclose(out.motion.gravity, (0, -g, 0), atol=1e-12)
+    # at rest with level gravity, the specific force is +g up (what an accelerometer reads)
+    rest = MotionEstimator().push(_twist(1.0, w=(0, 0, 0), v=(0, 0, 0)))
+    np.testing.assert_allclose(rest.motion.specific_force, (0, 0, g))
+
+
+def test_gravity_and_lever_arm_through_mounting():
+    # IMU yawed 90 deg on the vehicle (IMU x = vehicle y), vehicle rolled 90 deg
+    mounting = Mounting.from_rpy(0, 0, math.pi / 2, lever_arm_m=(1.0, 0, 0))
+    est = MotionEstimator(mounting=mounting)
+    out = est.push(_twist(1.0, w=(0, 0, 2.0), v=(0, 0, 0),
+                          orientation=quaternion_from_rpy(math.pi / 2, 0, 0)))
+    g = STANDARD_GRAVITY_M_S2
+    np.testing.assert_allclose(out.motion.gravity, (-g, 0, 0), atol=1e-12)  # along -IMU x
+    # V_P = omega x r = (0, 2, 0) in the vehicle = +x in the IMU frame
+    np.testing.assert_allclose(out.motion.velocity, (2.0, 0, 0), atol=1e-12)
+    # centripetal omega x (omega x r) = (-4, 0, 0) in the vehicle = (0, 4, 0) in the IMU
+    np.testing.assert_allclose(out.motion.origin_acceleration, (0, 4.0, 0), atol=1e-12)
+
+
+def test_imu_input_passes_specific_force_through():
+    r = np.array([0.2, -0.1, 0.05])
+    est = MotionEstimator(mounting=Mounting(rotation=MOUNT_Q, lever_arm_m=r),
+                          derivative_cutoff_hz=math.inf)
+    r_mount = Rotation.from_quat(MOUNT_Q).as_matrix()
+    f = np.array([0.3, -0.2, 9.81])
+    out0 = est.push(RawSample(2.0, (0.1, 0.2, 0.3), specific_force=f,
+                              orientation=(0, 0, 0, 1), frame_id='imu_in'))
+    out1 = est.push(RawSample(2.01, (0.1, 0.2, 0.4), specific_force=f, frame_id='imu_in'))
+    for out, w, w_dot in ((out0, (0.1, 0.2, 0.3), (0, 0, 0)),
+                          (out1, (0.1, 0.2, 0.4), (0, 0, 10.0))):
+        w, w_dot = np.array(w), np.array(w_dot, dtype=float)
+        np.testing.assert_array_equal(out.motion.gravity, 0.0)  # in f already
+        np.testing.assert_allclose(out.motion.angular_acceleration, r_mount.T @ w_dot,
+                                   atol=1e-9)
+        expected = r_mount.T @ (f + np.cross(w_dot, r) + np.cross(w, np.cross(w, r)))
+        np.testing.assert_allclose(out.motion.specific_force, expected, atol=1e-9)
+
+
+def test_imu_without_accelerometer_uses_gravity_model():
+    est = MotionEstimator()
+    out = est.push(RawSample(1.0, (0, 0, 0.2), frame_id='imu'))
+    np.testing.assert_array_equal(out.motion.velocity, 0.0)
+    np.testing.assert_allclose(out.motion.specific_force, (0, 0, STANDARD_GRAVITY_M_S2))
+
+
+def test_switching_between_specific_force_and_velocity_samples():
+    est = MotionEstimator()
+    est.push(RawSample(1.0, (0, 0, 0), specific_force=(0, 0, 9.8)))
+    out = est.push(_twist(1.01, v=(5.0, 0, 0)))  # no previous velocity: no dV/dt
+    assert np.all(out.motion.acceleration == 0.0)
+    out = est.push(RawSample(1.02, (0, 0, 0), specific_force=(1, 0, 9.8)))
+    np.testing.assert_array_equal(out.motion.acceleration, (1, 0, 9.8))
+
+
+# --------------------------------------------------------------------------- #
+# Fuzz: never raises, never emits a non-finite value
+# --------------------------------------------------------------------------- #
+def _random_sample(rng, t):
+    def vec(n=3):
+        pick = rng.random()
+        if pick < 0.05:
+            return None
+        values = [rng.gauss(0, 1) for _ in range(n)]
+        if pick < 0.12:
+            values[rng.randrange(n)] = rng.choice([math.nan, math.inf, -math.inf])
+        elif pick < 0.18:
+            values[rng.randrange(n)] = rng.choice([1e3, -1e6, 1e300, 5e-324])
+        return values
+
+    kind = rng.random()
+    stamp = rng.choice([t, t, t, t, t - rng.uniform(0, 0.2), t + 1e-7, 0.0, -1.0, math.nan,
+                        t + rng.uniform(0.1, 2.0)])
+    if rng.random() < 0.003:
+        stamp = 1e300  # locks the estimator until a reset
+    orientation = None
+    if rng.random() < 0.3:
+        unit = Rotation.random(random_state=rng.randrange(1000)).as_quat()
+        orientation = rng.choice([[0, 0, 0, 1], vec(4) or [0, 0, 0, 1], list(unit)])
+    if kind < 0.4:
+        return RawSample(stamp, vec(), linear_velocity=vec(), orientation=orientation,
+                         frame_id=rng.choice(['base', 'base', None, 'other', '']))
+    if kind < 0.8:
+        return RawSample(stamp, vec(), specific_force=vec(), orientation=orientation,
+                         frame_id=rng.choice(['base', 'base', '/base', 'x']))
+    return RawSample(stamp, vec(), linear_velocity=vec(), specific_force=vec(),
+                     frame_id='base')
+
+
+@pytest.mark.parametrize('seed', [0, 1, 2])
+def test_fuzz_never_raises_and_never_emits_non_finite(seed):
+    rng = random.Random(seed)
+    est = MotionEstimator(mounting=Mounting(rotation=MOUNT_Q, lever_arm_m=LEVER),
+                          expected_frame_id='base', derivative_cutoff_hz=rng.choice([5, 50]))
+    t, accepted = 1.0, 0
+    for _ in range(1000):
+        t += rng.choice([0.001, 0.01, 0.05, 1e-6, 0.3])
+        result = est.push(_random_sample(rng, t))
+        if isinstance(result, MotionSample):
+            accepted += 1
+            m = result.motion
+            for name in ('velocity', 'acceleration', 'angular_velocity',
+                         'angular_acceleration', 'gravity'):
+                assert np.all(np.isfinite(getattr(m, name))), (name, result)
+            limit = est.limits.max_angular_accel_rad_s2
+            assert np.linalg.norm(m.angular_acceleration) <= limit * (1 + 1e-12)
+        else:
+            assert isinstance(result, Rejection) and isinstance(result.reason, RejectReason)
+        if rng.random() < 0.01:
+            est.reset()
+    assert est.accepted == accepted and est.accepted + est.rejected == 1000
+    assert accepted > 50 and est.rejected > 100  # both paths exercised
+
+
+def test_push_of_a_non_sample_is_a_rejection():
+    est = MotionEstimator()
+    result = est.push(None)
+    assert isinstance(result, Rejection) and result.reason is RejectReason.MISSING_DATA
+
+
+# --------------------------------------------------------------------------- #
+# Purity
+# --------------------------------------------------------------------------- #
+def test_import_does_not_load_ros():
+    code = ('import sys, gyro_sim_ros.input_motion as m\n'
+            f'assert m.__file__.startswith({str(REPO_ROOT)!r}), m.__file__\n'
+            'bad = sorted(n for n in sys.modules if n.split(".")[0] in '
+            '("rclpy", "geometry_msgs", "sensor_msgs", "nav_msgs", "builtin_interfaces"))\n'
+            'assert not bad, bad\n')
+    env = dict(os.environ, PYTHONPATH=str(REPO_ROOT))
+    r = subprocess.run([sys.executable, '-c', code], cwd=REPO_ROOT, env=env,
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stdout + r.stderr
