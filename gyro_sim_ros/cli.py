@@ -20,22 +20,39 @@ from gyro_sim_ros.physics.motion import BaseMotion
 from gyro_sim_ros.physics.parameters import PRESETS, preset
 from gyro_sim_ros.physics.reference import drive_forces, ramp_motion, simulate_reference
 
-_MOTION_FLAGS = ("v", "omega")
+MAX_RANGE_POINTS = 1_000_000
+MAX_SAMPLES = 10_000_000
 
 
 def parse_range(text: str) -> np.ndarray:
-    """'start:stop:step' (stop included), 'a,b,c' or a single number -> array."""
+    """'start:stop:step' (stop included), 'a,b,c' or a single number -> array (finite, capped)."""
     try:
         if ":" in text:
             start, stop, step = (float(part) for part in text.split(":"))
-            if step <= 0 or stop < start:
+            if not all(np.isfinite((start, stop, step))) or step <= 0 or stop < start:
                 raise ValueError
             count = int(np.floor((stop - start) / step + 1e-9)) + 1
+            if count > MAX_RANGE_POINTS:
+                raise argparse.ArgumentTypeError(
+                    f"{text!r} gives {count} points; at most {MAX_RANGE_POINTS} are allowed")
             return start + step * np.arange(count)
-        return np.array([float(part) for part in text.split(",")])
+        values = np.array([float(part) for part in text.split(",")])
+        if not np.all(np.isfinite(values)):
+            raise ValueError
+        return values
     except ValueError:
         raise argparse.ArgumentTypeError(
-            f"expected start:stop:step (step > 0), a,b,c or a number; got {text!r}") from None
+            f"expected finite start:stop:step (step > 0), a,b,c or a number; got {text!r}") from None
+
+
+def _drive_frequency(text: str) -> str | float:
+    """'resonance' or a finite frequency >= 1 rad/s."""
+    if text == "resonance":
+        return text
+    value = _finite_float(text)
+    if value < 1.0:
+        raise argparse.ArgumentTypeError(f"drive frequency must be >= 1 rad/s or 'resonance', got {text!r}")
+    return value
 
 
 def _finite_float(text: str) -> float:
@@ -115,12 +132,12 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     params = preset(args.preset)
     damping = ModalDamping() if args.q is None else ModalDamping.uniform(args.q)
     model = BeamModel.build(params, args.modes, damping=damping)
+    if args.periods * args.samples_per_period > MAX_SAMPLES:
+        raise GyroSimError(f"--periods x --samples-per-period must be <= {MAX_SAMPLES}")
     if args.drive_frequency == "resonance":
         drive_rad_s = float(natural_frequencies_rad_s(params, 1, direction=3)[0])
     else:
-        drive_rad_s = _finite_float(args.drive_frequency)
-        if drive_rad_s <= 0:
-            raise GyroSimError("--drive-frequency must be > 0 rad/s or 'resonance'")
+        drive_rad_s = float(args.drive_frequency)
     drive = HarmonicDrive(args.drive_force, drive_rad_s, direction=3)
     period = 2.0 * np.pi / drive_rad_s
     time_s = np.arange(args.periods * args.samples_per_period + 1) * (period / args.samples_per_period)
@@ -188,7 +205,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_preset(sim)
     sim.add_argument("--modes", type=_positive_int, default=2, help="modes per bending direction (default 2)")
     sim.add_argument("--drive-force", type=_finite_float, default=10e-9, help="drive amplitude F [N]")
-    sim.add_argument("--drive-frequency", default="resonance",
+    sim.add_argument("--drive-frequency", type=_drive_frequency, default="resonance",
                      help="'resonance' (first Eq. 10 frequency of u3) or a value [rad/s]")
     sim.add_argument("--periods", type=_positive_int, default=20, help="drive periods to simulate")
     sim.add_argument("--samples-per-period", type=_positive_int, default=64, help="output samples per period")

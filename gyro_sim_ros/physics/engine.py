@@ -96,24 +96,6 @@ def exprel(z: np.ndarray) -> np.ndarray:
     return np.where(small, series, np.expm1(safe) / safe)
 
 
-def _convolution(rates: np.ndarray, exp_rates_tau: np.ndarray, c: np.ndarray,
-                 tau: np.ndarray) -> np.ndarray:
-    """E(lambda_j, c, tau_k) of the module docstring for a bank, shape (B, K, s).
-
-    ``rates`` (B, s), ``exp_rates_tau`` (B, K, s), ``c`` (B,) complex, ``tau`` (K,) or (B, K).
-    """
-    tau = np.broadcast_to(tau, exp_rates_tau.shape[:2])
-    diff = rates - c[:, None]                                   # (B, s)
-    exp_c = np.exp(c[:, None] * tau)[:, :, None]                # (B, K, 1)
-    near = np.abs(diff) * np.max(tau, axis=1, initial=0.0)[:, None] < _EXPREL_SWITCH
-    with np.errstate(divide="ignore", invalid="ignore"):
-        direct = (exp_rates_tau - exp_c) / np.where(near, 1.0, diff)[:, None, :]
-    if not np.any(near):
-        return direct
-    series = tau[:, :, None] * exp_c * exprel(diff[:, None, :] * tau[:, :, None])
-    return np.where(near[:, None, :], series, direct)
-
-
 class FirstOrderForm:
     """y' = A y + b + g sin(.) of a model, with A, b, g linear in the step's inputs.
 
@@ -145,6 +127,11 @@ class FirstOrderForm:
         output[0, :n] = model.basis.tip_shape
         output[1, n:size] = model.basis.tip_shape
         self.tip_output = output                 # (u2(L), u3(L)) = tip_output @ y
+        self.mode_blocks = _mode_blocks(self.a_terms, n)
+
+    def decoupled(self, spring_n_per_m: np.ndarray) -> bool:
+        """True when A splits into one 4 x 4 block per mode (orthogonal modes, no f_D)."""
+        return self.mode_blocks is not None and not np.any(spring_n_per_m)
 
     def a_matrix(self, angular_velocity: np.ndarray, angular_acceleration: np.ndarray,
                  spring_n_per_m: np.ndarray) -> np.ndarray:
@@ -161,6 +148,32 @@ class FirstOrderForm:
                                   inputs.specific_force, inputs.tip_force_n) @ self.b_terms
 
 
+_SPRING_TERMS = (3, 4)
+
+
+def _mode_blocks(a_terms: np.ndarray, n_modes: int) -> np.ndarray | None:
+    """State indices [k, n+k, 2n+k, 3n+k] of each mode k if A couples no two modes.
+
+    Exact tip-mass modes make M, K1 and C diagonal, so, without electrostatic
+    springs, every coupling in A (Coriolis, centrifugal, w2 w3, w1') stays inside
+    one mode's (q_k, p_k) pair. Entries below 1e-11 of a term's largest (the
+    rounding of the modal integrals) are cleared in ``a_terms`` when so.
+    """
+    size = a_terms.shape[1]
+    index = np.arange(size) % n_modes
+    cross = index[:, None] != index[None, :]
+    for k, term in enumerate(a_terms):
+        if k in _SPRING_TERMS:
+            continue
+        tiny = np.abs(term) <= 1e-11 * np.abs(term).max(initial=0.0)
+        if np.any(cross & ~tiny):
+            return None
+    for k, term in enumerate(a_terms):
+        if k not in _SPRING_TERMS:
+            term[cross] = 0.0
+    return np.array([[k, n_modes + k, 2 * n_modes + k, 3 * n_modes + k] for k in range(n_modes)])
+
+
 def _state_scale(model: BeamModel) -> np.ndarray:
     """Per-state scale [omega_i for displacements, 1 for velocities]."""
     frequencies = np.sqrt(np.diag(model.structural_stiffness) / np.diag(model.mass))
@@ -170,16 +183,17 @@ def _state_scale(model: BeamModel) -> np.ndarray:
 def _stacked(name: str, value: object, width: int, count: int | None) -> np.ndarray:
     """``value`` as a finite float array of shape (count, width) (broadcast from (width,))."""
     try:
-        array = np.array(value, dtype=float)
+        array = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:
         raise InputError(f"{name} must be numbers, got {value!r}") from exc
     if array.ndim == 1:
-        array = array[None, :]
-    if array.ndim != 2 or array.shape[1] != width or (count is not None and array.shape[0] not in (1, count)):
+        array = array.reshape(1, -1)
+    rows = array.shape[0] if array.ndim == 2 else -1
+    if array.ndim != 2 or array.shape[1] != width or (count is not None and rows not in (1, count)):
         raise InputError(f"{name} must have shape (B, {width}), got {np.shape(value)}")
-    if count is not None and array.shape[0] == 1 and count > 1:
+    if count is not None and rows == 1 and count > 1:
         array = np.repeat(array, count, axis=0)
-    if not np.all(np.isfinite(array)):
+    if not np.isfinite(array).all():
         raise InputError(f"{name} must be finite")
     return array
 
@@ -225,6 +239,12 @@ class StepInputs:
         return cls(motion.angular_velocity, motion.angular_acceleration, motion.specific_force,
                    forces.sense_force_n, forces.spring_n_per_m)
 
+    def rows(self, start: int, stop: int) -> "StepInputs":
+        """Rows start..stop-1 as new inputs."""
+        return StepInputs(self.angular_velocity[start:stop], self.angular_acceleration[start:stop],
+                          self.specific_force[start:stop], self.tip_force_n[start:stop],
+                          self.spring_n_per_m[start:stop])
+
     def a_key(self) -> bytes:
         """Bytes of the inputs that set A (cache key)."""
         return (self.angular_velocity.tobytes() + self.angular_acceleration.tobytes()
@@ -249,13 +269,20 @@ class BankOperator:
     defective: np.ndarray
 
 
-def decompose(form: FirstOrderForm, a: np.ndarray) -> BankOperator:
-    """Batched eigen-decomposition of A (B, s, s) in frequency-scaled states."""
+def decompose(form: FirstOrderForm, a: np.ndarray, decoupled: bool = False) -> BankOperator:
+    """Batched eigen-decomposition of A (B, s, s) in frequency-scaled states.
+
+    With ``decoupled`` (see :meth:`FirstOrderForm.decoupled`) each mode's 4 x 4
+    block is decomposed on its own, in one batched call: same result, less work.
+    """
     scale = form.scale
     scaled = (a * scale[:, None]) / scale[None, :]
-    rates, vectors_scaled = np.linalg.eig(scaled)
-    with np.errstate(all="ignore"):
-        inverse_scaled = np.linalg.inv(vectors_scaled)
+    if decoupled:
+        rates, vectors_scaled, inverse_scaled = _blockwise_eig(scaled, form.mode_blocks)
+    else:
+        rates, vectors_scaled = np.linalg.eig(scaled)
+        with np.errstate(all="ignore"):
+            inverse_scaled = np.linalg.inv(vectors_scaled)
     condition = (np.abs(vectors_scaled).sum(axis=1).max(axis=1)
                  * np.abs(inverse_scaled).sum(axis=1).max(axis=1))
     defective = ~np.isfinite(condition) | (condition > _DEFECTIVE_CONDITION)
@@ -264,24 +291,50 @@ def decompose(form: FirstOrderForm, a: np.ndarray) -> BankOperator:
     return BankOperator(rates, vectors, inverse, form.tip_output @ vectors, a, defective)
 
 
+def _blockwise_eig(scaled: np.ndarray, blocks: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Eigen-decomposition of block-diagonal (after permutation) matrices, block by block."""
+    count, size = scaled.shape[0], scaled.shape[1]
+    n_blocks, width = blocks.shape
+    rows, cols = blocks[:, :, None], blocks[:, None, :]
+    sub = scaled[:, rows, cols].reshape(count * n_blocks, width, width)
+    sub_rates, sub_vectors = np.linalg.eig(sub)
+    with np.errstate(all="ignore"):
+        sub_inverse = np.linalg.inv(sub_vectors)
+    rates = np.empty((count, size), dtype=complex)
+    rates[:, blocks] = sub_rates.reshape(count, n_blocks, width)
+    vectors = np.zeros((count, size, size), dtype=complex)
+    inverse = np.zeros((count, size, size), dtype=complex)
+    vectors[:, rows, cols] = sub_vectors.reshape(count, n_blocks, width, width)
+    inverse[:, rows, cols] = sub_inverse.reshape(count, n_blocks, width, width)
+    return rates, vectors, inverse
+
+
 def bank_modal(rates: np.ndarray, eta0: np.ndarray, beta: np.ndarray, gamma: np.ndarray,
                omega: np.ndarray, phase0: np.ndarray, tau: np.ndarray) -> np.ndarray:
     """Exact modal coordinates eta(tau) of every beam (module docstring), shape (B, K, s).
 
-    ``tau`` is (K,) shared offsets or (B, K) per beam.
+    ``rates``, ``eta0``, ``beta``, ``gamma`` are (B, s); ``omega``, ``phase0`` (B,);
+    ``tau`` is (K,) shared offsets or (B, K) per beam. The three convolutions
+    E(lambda, c, tau) for c = 0, +i omega, -i omega are formed in one pass.
     """
-    tau_b = np.broadcast_to(tau, (rates.shape[0], np.shape(tau)[-1]))
-    exp_rates = np.exp(rates[:, None, :] * tau_b[:, :, None])
-    eta = exp_rates * eta0[:, None, :]
-    if np.any(beta != 0.0):
-        eta += beta[:, None, :] * _convolution(rates, exp_rates, np.zeros(rates.shape[0], complex), tau_b)
-    if np.any(gamma != 0.0):
-        w = 1j * np.asarray(omega, dtype=float)
-        plus = _convolution(rates, exp_rates, w, tau_b)
-        minus = _convolution(rates, exp_rates, -w, tau_b)
-        rot = np.exp(1j * np.asarray(phase0, dtype=float))[:, None, None]
-        eta += (gamma / 2j)[:, None, :] * (rot * plus - minus / rot)
-    return eta
+    count = rates.shape[0]
+    tau_b = np.broadcast_to(tau, (count, np.shape(tau)[-1]))
+    spin = 1j * np.asarray(omega, dtype=float)
+    c = np.stack([np.zeros(count, dtype=complex), spin, -spin])          # (3, B)
+    diff = rates[None, :, :] - c[:, :, None]                             # (3, B, s)
+    exp_rates = np.exp(rates[:, None, :] * tau_b[:, :, None])            # (B, K, s)
+    exp_c = np.exp(c[:, :, None] * tau_b[None, :, :])[..., None]         # (3, B, K, 1)
+    near = np.abs(diff) * tau_b.max(axis=1, initial=0.0)[None, :, None] < _EXPREL_SWITCH
+    any_near = near.any()
+    safe = np.where(near, 1.0, diff) if any_near else diff
+    conv = (exp_rates[None] - exp_c) / safe[:, :, None, :]              # (3, B, K, s)
+    if any_near:
+        series = tau_b[None, :, :, None] * exp_c * exprel(diff[:, :, None, :] * tau_b[None, :, :, None])
+        conv = np.where(near[:, :, None, :], series, conv)
+    rot = np.exp(1j * np.asarray(phase0, dtype=float))[:, None, None]
+    half_gamma = (gamma / 2j)[:, None, :]
+    return (exp_rates * eta0[:, None, :] + beta[:, None, :] * conv[0]
+            + half_gamma * (rot * conv[1] - conv[2] / rot))
 
 
 def augmented_states(a: np.ndarray, state: np.ndarray, b: np.ndarray, g: np.ndarray,
@@ -320,7 +373,7 @@ class OperatorCache:
         self.misses += 1
         a = self.form.a_matrix(inputs.angular_velocity, inputs.angular_acceleration,
                                inputs.spring_n_per_m)
-        operator = decompose(self.form, a)
+        operator = decompose(self.form, a, self.form.decoupled(inputs.spring_n_per_m))
         self._entries[key] = operator
         if len(self._entries) > self.max_entries:
             self._entries.popitem(last=False)
@@ -479,10 +532,18 @@ def check_offsets(offsets: np.ndarray | None, duration: float) -> np.ndarray:
     return np.clip(offsets, 0.0, duration)
 
 
+_TRACK_CHUNK = 32768      # steps decomposed and propagated together in the batch path
+
+
 def simulate_track(model: BeamModel, step_edges_s: np.ndarray, inputs: StepInputs,
                    drive: DriveInput = NO_DRIVE, sample_times_s: np.ndarray | None = None,
                    initial_state: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Batch path: one beam through a known piecewise-constant input history.
+
+    Distinct steps are decomposed together (batched LAPACK), each step's exact
+    transition y_{k+1} = Phi_k y_k + r_k is formed vectorised, and only that
+    recursion runs step by step. Work proceeds in chunks of ``_TRACK_CHUNK`` steps
+    so that memory stays bounded on hour-long tracks.
 
     Parameters
     ----------
@@ -495,6 +556,8 @@ def simulate_track(model: BeamModel, step_edges_s: np.ndarray, inputs: StepInput
         Open-loop drive, sin(omega_d t + phi) in absolute time.
     sample_times_s : ndarray, optional
         Non-decreasing times in [edges[0], edges[-1]] for tip outputs.
+    initial_state : ndarray (4 n,), optional
+        State at edges[0] (rest by default).
 
     Returns
     -------
@@ -507,61 +570,89 @@ def simulate_track(model: BeamModel, step_edges_s: np.ndarray, inputs: StepInput
     n_steps = edges.size - 1
     if inputs.count != n_steps:
         raise InputError(f"inputs have {inputs.count} rows for {n_steps} steps")
+    times = np.zeros(0) if sample_times_s is None else np.asarray(sample_times_s, dtype=float).reshape(-1)
+    if times.size and (not np.all(np.isfinite(times)) or np.any(np.diff(times) < 0)
+                       or times[0] < edges[0] or times[-1] > edges[-1]):
+        raise InputError("sample_times_s must be finite, non-decreasing and within the track")
     form = FirstOrderForm(model)
     size = 4 * model.n_modes
-    state = np.zeros(size) if initial_state is None else np.asarray(initial_state, dtype=float)
-    keys = np.concatenate([inputs.angular_velocity, inputs.angular_acceleration,
-                           inputs.spring_n_per_m], axis=1)
-    unique, which = np.unique(keys, axis=0, return_inverse=True)
-    which = which.reshape(-1)
-    operator = decompose(form, form.a_matrix(unique[:, :3], unique[:, 3:6], unique[:, 6:8]))
-    durations = np.diff(edges)
-    rates, vectors, inverse = operator.rates[which], operator.vectors[which], operator.inverse[which]
-    b = form.b_vector(inputs)
-    g = np.broadcast_to(np.array(drive.amplitude_n) @ form.g_terms, b.shape)
-    omega = np.full(n_steps, drive.frequency_rad_s)
-    phase0 = np.fmod(drive.frequency_rad_s * edges[:-1] + drive.phase_rad, 2.0 * math.pi)
-    beta = np.einsum("kij,kj->ki", inverse, b)
-    gamma = np.einsum("kij,kj->ki", inverse, g)
-    # y_{k+1} = Phi_k y_k + r_k, exact per step
-    zero = np.zeros_like(beta)
-    response = bank_modal(rates, zero, beta, gamma, omega, phase0, durations[:, None])[:, 0, :]
-    forced = np.einsum("kis,ks->ki", vectors, response).real
-    decay = np.exp(rates * durations[:, None])
-    transition = np.einsum("kis,ks,ksj->kij", vectors, decay, inverse).real
     states = np.empty((n_steps + 1, size))
-    states[0] = state
-    for k in range(n_steps):
-        if operator.defective[which[k]]:
-            states[k + 1] = augmented_states(operator.generator[which[k]], states[k], b[k], g[k],
-                                             omega[k], phase0[k], durations[k:k + 1])[0]
-        else:
-            states[k + 1] = transition[k] @ states[k] + forced[k]
-    tips = np.zeros((0, 2))
-    if sample_times_s is not None:
-        tips = _track_samples(form, operator, which, edges, states, b, g, omega, phase0,
-                              np.asarray(sample_times_s, dtype=float).reshape(-1))
+    states[0] = np.zeros(size) if initial_state is None else _checked_state(initial_state, size)
+    step_of_sample = np.clip(np.searchsorted(edges, times, side="right") - 1, 0, n_steps - 1)
+    tips = np.empty((times.size, 2))
+    for start in range(0, n_steps, _TRACK_CHUNK):
+        stop = min(start + _TRACK_CHUNK, n_steps)
+        chunk = _TrackChunk(form, edges[start:stop + 1], inputs.rows(start, stop), drive)
+        chunk.propagate(states[start:stop + 1])
+        picked = (step_of_sample >= start) & (step_of_sample < stop)
+        if np.any(picked):
+            tips[picked] = chunk.samples(states[start:stop + 1], step_of_sample[picked] - start,
+                                         times[picked])
     return tips, states
 
 
-def _track_samples(form: FirstOrderForm, operator: BankOperator, which: np.ndarray,
-                   edges: np.ndarray, states: np.ndarray, b: np.ndarray, g: np.ndarray,
-                   omega: np.ndarray, phase0: np.ndarray, times: np.ndarray) -> np.ndarray:
-    """Tip displacements at ``times`` from the edge states of :func:`simulate_track`."""
-    if times.size and (np.any(np.diff(times) < 0) or times[0] < edges[0] or times[-1] > edges[-1]
-                       or not np.all(np.isfinite(times))):
-        raise InputError("sample_times_s must be finite, non-decreasing and within the track")
-    step = np.clip(np.searchsorted(edges, times, side="right") - 1, 0, edges.size - 2)
-    offsets = times - edges[step]
-    op = which[step]
-    inverse = operator.inverse[op]
-    eta0 = np.einsum("kij,kj->ki", inverse, states[step])
-    beta = np.einsum("kij,kj->ki", inverse, b[step])
-    gamma = np.einsum("kij,kj->ki", inverse, g[step])
-    eta = bank_modal(operator.rates[op], eta0, beta, gamma, omega[step], phase0[step], offsets[:, None])
-    tips = np.einsum("ks,kos->ko", eta[:, 0, :], operator.tip_vectors[op]).real
-    for k in np.nonzero(operator.defective[op])[0]:
-        exact = augmented_states(operator.generator[op[k]], states[step[k]], b[step[k]], g[step[k]],
-                                 omega[step[k]], phase0[step[k]], offsets[k:k + 1])
-        tips[k] = exact[0] @ form.tip_output.T
-    return tips
+def _checked_state(state: np.ndarray, size: int) -> np.ndarray:
+    state = np.asarray(state, dtype=float)
+    if state.shape != (size,) or not np.all(np.isfinite(state)):
+        raise InputError(f"initial_state must be {size} finite numbers")
+    return state
+
+
+class _TrackChunk:
+    """Exact per-step operators of a run of consecutive steps (batch path)."""
+
+    def __init__(self, form: FirstOrderForm, edges: np.ndarray, inputs: StepInputs,
+                 drive: DriveInput) -> None:
+        keys = np.concatenate([inputs.angular_velocity, inputs.angular_acceleration,
+                               inputs.spring_n_per_m], axis=1)
+        unique, which = np.unique(keys, axis=0, return_inverse=True)
+        self.form = form
+        self.edges = edges
+        self.which = which.reshape(-1)
+        self.operator = decompose(form, form.a_matrix(unique[:, :3], unique[:, 3:6], unique[:, 6:8]),
+                                  form.decoupled(unique[:, 6:8]))
+        self.b = form.b_vector(inputs)
+        self.g = np.broadcast_to(np.array(drive.amplitude_n) @ form.g_terms, self.b.shape)
+        count = len(self.which)
+        self.omega = np.full(count, drive.frequency_rad_s)
+        self.phase0 = np.fmod(drive.frequency_rad_s * edges[:-1] + drive.phase_rad, 2.0 * math.pi)
+
+    def _modal(self, steps: np.ndarray, eta0: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+        op = self.which[steps]
+        inverse = self.operator.inverse[op]
+        beta = np.einsum("kij,kj->ki", inverse, self.b[steps])
+        gamma = np.einsum("kij,kj->ki", inverse, self.g[steps])
+        return bank_modal(self.operator.rates[op], eta0, beta, gamma, self.omega[steps],
+                          self.phase0[steps], offsets[:, None])[:, 0, :]
+
+    def propagate(self, states: np.ndarray) -> None:
+        """Fill states[1:] from states[0], step by step (exact transitions)."""
+        count = len(self.which)
+        steps = np.arange(count)
+        durations = np.diff(self.edges)
+        op = self.which
+        vectors, inverse = self.operator.vectors[op], self.operator.inverse[op]
+        forced = np.einsum("kis,ks->ki", vectors,
+                           self._modal(steps, np.zeros((count, vectors.shape[1]), complex), durations)).real
+        decay = np.exp(self.operator.rates[op] * durations[:, None])
+        transition = np.einsum("kis,ks,ksj->kij", vectors, decay, inverse).real
+        defective = self.operator.defective[op]
+        for k in range(count):
+            if defective[k]:
+                states[k + 1] = self._dense(k, states[k], durations[k:k + 1])[0]
+            else:
+                states[k + 1] = transition[k] @ states[k] + forced[k]
+
+    def samples(self, states: np.ndarray, steps: np.ndarray, times: np.ndarray) -> np.ndarray:
+        """Tip displacements at ``times`` in ``steps`` of this chunk."""
+        offsets = times - self.edges[steps]
+        op = self.which[steps]
+        eta0 = np.einsum("kij,kj->ki", self.operator.inverse[op], states[steps])
+        tips = np.einsum("ks,kos->ko", self._modal(steps, eta0, offsets), self.operator.tip_vectors[op]).real
+        for k in np.nonzero(self.operator.defective[op])[0]:
+            tips[k] = self._dense(steps[k], states[steps[k]], offsets[k:k + 1])[0] @ self.form.tip_output.T
+        return tips
+
+    def _dense(self, step: int, state: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        return augmented_states(self.operator.generator[self.which[step]], state, self.b[step],
+                                self.g[step], self.omega[step], self.phase0[step], tau)

@@ -32,9 +32,9 @@ class Trajectory:
     tip_u3_m: np.ndarray
 
 
-def ramp_motion(initial: BaseMotion) -> MotionAt:
-    """Motion whose dV/dt and d omega/dt stay constant from ``initial`` at t = 0."""
-    return initial.advanced
+def ramp_motion(initial: BaseMotion, start_time_s: float = 0.0) -> MotionAt:
+    """Motion whose dV/dt and d omega/dt stay constant from ``initial`` at ``start_time_s``."""
+    return lambda t: initial.advanced(t - start_time_s)
 
 
 def held_motion(motion: BaseMotion) -> MotionAt:

@@ -1,0 +1,608 @@
+"""gyro_node: the emulated MEMS gyro triad as a ROS 2 node (thin layer over the sensor).
+
+Data flow: input message -> :mod:`~gyro_sim_ros.ros.conversions` (RawSample) ->
+:class:`~gyro_sim_ros.input_motion.MotionEstimator` (validation, IMU-frame base
+motion) -> :class:`gyro_sim_ros.sensor.GyroTriad` (physics, electronics) ->
+readings -> messages. Topics, parameters and units: README "ROS node".
+
+Time. The model runs on *model time*: seconds since an integer-nanosecond
+origin ``origin_ns`` (``model_t = (stamp_ns - origin_ns) / 1e9``), with
+``origin_ns`` = first accepted stamp - 1 s, so the first sample is at model time
+1 s (the estimator rejects stamps <= 0 as missing). A float of epoch seconds
+has ~240 ns resolution; model time resolves well below 1 ns for days. Output
+stamps map back exactly: ``stamp_ns = origin_ns + round(reading.stamp_s * 1e9)``.
+Stamps come from the message headers (Twist: node clock at arrival), so with
+``use_sim_time`` they follow /clock like the node clock.
+
+Resets. A stamp more than ``time_jump_reset_s`` before the last accepted one
+(bag loop, simulator reset) resets the estimator and drops the triad; a gap
+longer than ``max_hold_s`` restarts the triad at the new stamp instead of
+holding the last motion across the gap. The next accepted sample builds a new
+triad (same calibration, no re-calibration) and a new origin.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import inspect
+import math
+import os
+import pickle
+import sys
+import time
+from types import SimpleNamespace
+from typing import Any
+
+import numpy as np
+import rclpy
+from geometry_msgs.msg import Twist, TwistStamped, Vector3Stamped
+from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
+                              ParameterUninitializedException)
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile, qos_profile_sensor_data
+from sensor_msgs.msg import Imu
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+from diagnostic_msgs.msg import DiagnosticArray
+
+from gyro_sim_ros.errors import GyroSimError, ParameterError
+from gyro_sim_ros.input_motion import (GravityMode, MotionEstimator, MotionLimits, Mounting,
+                                       Rejection)
+from gyro_sim_ros.ros import parameters as P
+from gyro_sim_ros.ros.conversions import (imu_message, nanoseconds_to_stamp,
+                                          raw_sample_from_imu, raw_sample_from_odometry,
+                                          raw_sample_from_twist,
+                                          raw_sample_from_twist_stamped,
+                                          stamp_to_nanoseconds)
+from gyro_sim_ros.ros.diagnostics import NodeHealth, diagnostic_array
+
+NODE_NAME = "gyro_node"
+MODEL_T0_NS = 1_000_000_000
+"""Model time of the first accepted sample (1 s; stamps <= 0 count as missing)."""
+_THROTTLE_S = 5.0
+
+_INPUTS = {
+    "twist_stamped": (TwistStamped, raw_sample_from_twist_stamped),
+    "twist": (Twist, None),
+    "imu": (Imu, raw_sample_from_imu),
+    "odometry": (Odometry, raw_sample_from_odometry),
+}
+
+_LIMIT_FIELDS = ("max_angular_rate_rad_s", "max_angular_accel_rad_s2", "max_speed_m_s",
+                 "max_specific_force_m_s2", "max_gap_s", "min_spacing_s")
+
+
+def default_sensor_api():
+    """The real sensor layer: a namespace with SensorConfig, GyroTriad, calibrate."""
+    from gyro_sim_ros import sensor
+    return SimpleNamespace(SensorConfig=sensor.SensorConfig, GyroTriad=sensor.GyroTriad,
+                           calibrate=getattr(sensor, "calibrate", None))
+
+
+def _call_calibrate(calibrate, config, seed):
+    """``calibrate(config[, seed=...])``, passing the seed only if it is accepted."""
+    try:
+        names = inspect.signature(calibrate).parameters
+    except (TypeError, ValueError):
+        names = {}
+    if "seed" in names:
+        return calibrate(config, seed=seed)
+    return calibrate(config)
+
+
+class GyroNode(Node):
+    """The gyro node. ``sensor_api`` replaces the real sensor layer (unit tests)."""
+
+    def __init__(self, *, sensor_api: Any = None, node_name: str = NODE_NAME,
+                 **node_kwargs) -> None:
+        super().__init__(node_name, **node_kwargs)
+        self._api = sensor_api if sensor_api is not None else default_sensor_api()
+        self._declaring = True
+        self._param_rejections = 0
+        self._last_param_rejection = ""
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        for spec in P.NODE_PARAMETERS:
+            self.declare_parameter(spec.name, spec.default, spec.descriptor())
+        self.config = self._declare_sensor_parameters()
+        self._declaring = False
+        self._read_static()
+        self._read_dynamic()
+        self.add_post_set_parameters_callback(self._on_parameters_set)
+
+        self.calibration = self._load_calibration()
+        self.triad = None
+        self._new_triad_probe()
+
+        # Time and state.
+        self._origin_ns: int | None = None
+        self._last_accepted_ns: int | None = None
+        self._last_model_t: float | None = None
+        self._held_force = np.zeros(3)
+        self._next_aux_ns = 0
+        self._next_disp_t = -math.inf
+        self._capture_end_t: float | None = None
+        self._rng = np.random.default_rng(self._seed + 1)
+        # Statistics.
+        self._received = 0
+        self._conversion_errors = 0
+        self._resets = 0
+        self._restarts = 0
+        self._published = 0
+        self._published_period = 0
+        self._accepted_period = 0
+        self._rejected_period = 0
+        self._saturated = self._saturated_period = 0
+        self._large = self._large_period = 0
+        self._non_finite = 0
+        self._unlocked_dropped = 0
+        self._proc_sum = 0.0
+        self._proc_n = 0
+        self._proc_max = 0.0
+        self._period_ema = 0.0
+        self._last_drive_ready = [False] * 3
+        self._last_drive_amp = [0.0] * 3
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._last_diag_ns = self._steady.now().nanoseconds
+
+        # Publishers (reliable, so any subscriber QoS matches).
+        out_qos = QoSProfile(depth=50)
+        self.pub_imu = self.create_publisher(Imu, "imu/data_raw", out_qos)
+        self.pub_in_phase = self.create_publisher(Vector3Stamped, "gyro/in_phase", out_qos)
+        self.pub_quadrature = self.create_publisher(Vector3Stamped, "gyro/quadrature", out_qos)
+        self.pub_true = self.create_publisher(Vector3Stamped, "gyro/true_rate", out_qos)
+        self.pub_drive_amp = self.create_publisher(Vector3Stamped, "gyro/drive_amplitude",
+                                                   out_qos)
+        self.pub_sense_amp = self.create_publisher(Vector3Stamped, "gyro/sense_amplitude",
+                                                   out_qos)
+        self.pub_drive_disp = self.create_publisher(Vector3Stamped, "gyro/drive_displacement",
+                                                    out_qos)
+        self.pub_sense_disp = self.create_publisher(Vector3Stamped, "gyro/sense_displacement",
+                                                    out_qos)
+        self.pub_raw = self.create_publisher(Float64MultiArray, "gyro/raw_capture",
+                                             QoSProfile(depth=200))
+        self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+
+        msg_type, _ = _INPUTS[self._input_type]
+        self.sub = self.create_subscription(msg_type, "base_motion", self._on_input,
+                                            qos_profile_sensor_data)
+        self._diag_timer = self.create_timer(self._diag_period, self._publish_diagnostics,
+                                             clock=self._steady)
+        self.get_logger().info(
+            f"gyro_node ready: input {self._input_type} on "
+            f"{self.sub.topic_name}, output {self.pub_imu.topic_name} at "
+            f"{self.output_rate_hz:g} Hz, frame '{self._frame_id}'")
+
+    # ------------------------------------------------------------------ #
+    # Parameters
+    # ------------------------------------------------------------------ #
+    def _declare_sensor_parameters(self):
+        preset = self.get_parameter("preset").value
+        base = self._api.SensorConfig.preset(preset) if preset else self._api.SensorConfig()
+        flat = P.flatten_config(base)
+        for name, value in flat.items():
+            self.declare_parameter(name, value, P.sensor_descriptor(base, name))
+        values = {name: self.get_parameter(name).value for name in flat}
+        try:
+            return P.apply_overrides(base, values)
+        except Exception as exc:  # the sensor's own validation: the reason for the user
+            raise ParameterError(f"invalid sensor.* parameters: {exc}") from exc
+
+    def _p(self, name):
+        return self.get_parameter(name).value
+
+    def _read_static(self) -> None:
+        self._seed = int(self._p("seed"))
+        self._input_type = self._p("input_type")
+        rotation = list(self._p("mounting.rotation_xyzw"))
+        lever = list(self._p("mounting.lever_arm_m"))
+        self.mounting = Mounting(rotation=rotation, lever_arm_m=lever)
+        frame = self._p("input_frame_id")
+        self.estimator = MotionEstimator(
+            limits=self._limits_from({}), mounting=self.mounting,
+            expected_frame_id=frame or None,
+            derivative_cutoff_hz=float(self._p("derivative_cutoff_hz")),
+            gravity_mode=GravityMode.from_assume_level(bool(self._p("assume_level_gravity"))))
+
+    def _limits_from(self, changes: dict[str, Any]) -> MotionLimits:
+        values = {}
+        for f in _LIMIT_FIELDS:
+            name = "limits." + f
+            values[f] = float(changes[name] if name in changes else self._p(name))
+        return MotionLimits(**values)
+
+    def _read_dynamic(self) -> None:
+        self._frame_id = self._p("frame_id")
+        self._lin_acc = self._p("linear_acceleration")
+        self._accel_std = float(self._p("accel_noise_std_m_s2"))
+        self._publish_unlocked = bool(self._p("publish_unlocked"))
+        self._aux_period_ns = self._rate_to_period_ns(self._p("aux_rate_hz"))
+        self._disp_period_s = self._rate_to_period_s(self._p("displacement_rate_hz"))
+        self._raw_capture = bool(self._p("raw_capture"))
+        self._raw_capture_max_s = float(self._p("raw_capture_max_s"))
+        self._stale_timeout_s = float(self._p("stale_timeout_s"))
+        self._max_hold_s = float(self._p("max_hold_s"))
+        self._jump_ns = int(round(float(self._p("time_jump_reset_s")) * 1e9))
+        self._diag_period = float(self._p("diagnostics_period_s"))
+        self._rt_ratio = float(self._p("realtime_warn_ratio"))
+        if hasattr(self, "estimator"):
+            self.estimator.limits = self._limits_from({})
+
+    @staticmethod
+    def _rate_to_period_ns(rate_hz: float) -> int | None:
+        return None if rate_hz <= 0.0 else int(round(1e9 / rate_hz))
+
+    @staticmethod
+    def _rate_to_period_s(rate_hz: float) -> float | None:
+        return None if rate_hz <= 0.0 else 1.0 / rate_hz
+
+    def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
+        reasons = []
+        changes = {p.name: p.value for p in params}
+        for p in params:
+            if p.name.startswith(P.SENSOR_PREFIX):
+                continue   # read-only after declaration; combination checked as a whole
+            if p.name == "preset":
+                try:
+                    self._api.SensorConfig.preset(p.value)
+                except Exception as exc:
+                    reasons.append(f"preset {p.value!r} is unknown: {exc}")
+                continue
+            reason = P.validate(p.name, p.value)
+            if reason:
+                reasons.append(reason)
+        if not reasons and not self._declaring and any(n.startswith("limits.") for n in changes):
+            try:
+                self._limits_from(changes)
+            except (GyroSimError, ValueError) as exc:
+                reasons.append(str(exc))
+        if reasons:
+            reason = "; ".join(reasons)
+            self._param_rejections += 1
+            self._last_param_rejection = reason
+            self.get_logger().warn(f"parameter change rejected: {reason}")
+            return SetParametersResult(successful=False, reason=reason)
+        return SetParametersResult(successful=True)
+
+    def _on_parameters_set(self, params: list[Parameter]) -> None:
+        old_diag = self._diag_period
+        was_capturing = self._raw_capture
+        self._read_dynamic()
+        if self._raw_capture and not was_capturing:
+            self._capture_end_t = None
+        if self._diag_period != old_diag:
+            self._diag_timer.cancel()
+            self.destroy_timer(self._diag_timer)
+            self._diag_timer = self.create_timer(self._diag_period, self._publish_diagnostics,
+                                                 clock=self._steady)
+
+    # ------------------------------------------------------------------ #
+    # Sensor
+    # ------------------------------------------------------------------ #
+    def _load_calibration(self):
+        calibrate = getattr(self._api, "calibrate", None)
+        if calibrate is None:
+            return None
+        path = self._p("calibration_cache")
+        key = hashlib.sha256(repr((self.config, self._seed)).encode()).hexdigest()
+        if path and os.path.isfile(path):
+            try:
+                with open(path, "rb") as fh:
+                    cached = pickle.load(fh)
+                if isinstance(cached, dict) and cached.get("key") == key:
+                    self.get_logger().info(f"calibration loaded from {path}")
+                    return cached["calibration"]
+            except Exception as exc:  # a stale or corrupt cache is just recomputed
+                self.get_logger().warn(f"ignoring calibration cache {path}: {exc}")
+        start = time.perf_counter()
+        calibration = _call_calibrate(calibrate, self.config, self._seed)
+        self.get_logger().info(f"calibrated in {time.perf_counter() - start:.2f} s")
+        if path:
+            try:
+                tmp = f"{path}.{os.getpid()}.tmp"
+                with open(tmp, "wb") as fh:
+                    pickle.dump({"key": key, "calibration": calibration}, fh)
+                os.replace(tmp, path)
+            except OSError as exc:
+                self.get_logger().warn(f"cannot write calibration cache {path}: {exc}")
+        return calibration
+
+    def _make_triad(self, start_time_s: float):
+        return self._api.GyroTriad(self.config, seed=self._seed, start_time_s=start_time_s,
+                                   calibration=self.calibration)
+
+    def _new_triad_probe(self) -> None:
+        """Build a triad once at start-up for its static properties (rate, noise)."""
+        probe = self._make_triad(float(MODEL_T0_NS) / 1e9)
+        self.output_rate_hz = float(probe.output_rate_hz)
+        variance = np.asarray(probe.rate_variance_rad2_s2, dtype=float).reshape(3)
+        if not np.all(np.isfinite(variance)) or np.any(variance < 0):
+            raise ParameterError(f"triad rate variance is not finite/non-negative: {variance}")
+        self.rate_covariance = np.diag(variance)
+        self._odr_half_ns = int(round(0.5e9 / self.output_rate_hz))
+
+    # ------------------------------------------------------------------ #
+    # Input
+    # ------------------------------------------------------------------ #
+    def _on_input(self, msg) -> None:
+        start = time.perf_counter()
+        self._received += 1
+        try:
+            if self._input_type == "twist":
+                ns = self.get_clock().now().nanoseconds
+                raw = raw_sample_from_twist(msg, 0.0)
+            else:
+                ns = stamp_to_nanoseconds(msg.header.stamp)
+                raw = _INPUTS[self._input_type][1](msg)
+            self._process(raw, ns)
+        except Exception as exc:  # never let one message take the node down
+            self._conversion_errors += 1
+            self.get_logger().error(f"input message dropped: {type(exc).__name__}: {exc}",
+                                    throttle_duration_sec=_THROTTLE_S)
+        elapsed = time.perf_counter() - start
+        self._proc_sum += elapsed
+        self._proc_n += 1
+        self._proc_max = max(self._proc_max, elapsed)
+
+    def _model_time(self, ns: int) -> float:
+        if ns <= 0:
+            return 0.0          # -> MISSING_STAMP
+        if self._last_accepted_ns is None:
+            self._origin_ns = ns - MODEL_T0_NS
+        elif ns < self._last_accepted_ns - self._jump_ns:
+            self._reset(f"time jumped back by {(self._last_accepted_ns - ns) / 1e9:.3f} s")
+            self._origin_ns = ns - MODEL_T0_NS
+        return (ns - self._origin_ns) / 1e9
+
+    def _reset(self, why: str) -> None:
+        self.get_logger().warn(f"{why}: resetting the estimator and the triad")
+        self._resets += 1
+        self.estimator.reset()
+        self.triad = None
+        self._last_accepted_ns = None
+        self._last_model_t = None
+
+    def _process(self, raw, ns: int) -> None:
+        model_t = self._model_time(ns)
+        result = self.estimator.push(dataclasses.replace(raw, stamp_s=model_t))
+        if isinstance(result, Rejection):
+            self._rejected_period += 1
+            self.get_logger().warn(
+                f"input rejected ({result.reason.value}): {result.detail}",
+                throttle_duration_sec=_THROTTLE_S)
+            return
+        self._accepted_period += 1
+        if self._last_model_t is not None:
+            dt = model_t - self._last_model_t
+            self._period_ema = dt if self._period_ema == 0.0 else \
+                self._period_ema + 0.01 * (dt - self._period_ema)
+            if dt > self._max_hold_s and self.triad is not None:
+                self._restarts += 1
+                self.get_logger().warn(
+                    f"input gap of {dt:.3f} s > max_hold_s: restarting the triad",
+                    throttle_duration_sec=_THROTTLE_S)
+                self.triad = None
+        motion = result.motion
+        if self.triad is None:
+            self.triad = self._make_triad(model_t)
+            self._next_disp_t = -math.inf
+        held_force = self._held_force
+        readings = self.triad.update(model_t, motion)
+        self._held_force = np.asarray(motion.specific_force, dtype=float)
+        self._last_accepted_ns = ns
+        self._last_model_t = model_t
+        self._publish_readings(readings, held_force)
+        self._publish_raw(model_t)
+
+    # ------------------------------------------------------------------ #
+    # Output
+    # ------------------------------------------------------------------ #
+    def _stamp_ns(self, model_t: float) -> int:
+        return self._origin_ns + int(round(model_t * 1e9))
+
+    def _vector3(self, stamp, v) -> Vector3Stamped:
+        m = Vector3Stamped()
+        m.header.stamp = stamp
+        m.header.frame_id = self._frame_id
+        m.vector.x, m.vector.y, m.vector.z = (float(v[0]), float(v[1]), float(v[2]))
+        return m
+
+    def _publish_readings(self, readings, held_force: np.ndarray) -> None:
+        for r in readings:
+            rate = np.asarray(r.rate_rad_s, dtype=float)
+            if np.any(np.asarray(r.saturated)):
+                self._saturated += 1
+                self._saturated_period += 1
+                self.get_logger().warn("sense channel saturated",
+                                       throttle_duration_sec=_THROTTLE_S)
+            if np.any(np.asarray(r.large_deflection)):
+                self._large += 1
+                self._large_period += 1
+                self.get_logger().warn("large beam deflection: outside the linear model",
+                                       throttle_duration_sec=_THROTTLE_S)
+            ready = [bool(x) for x in np.asarray(r.drive_ready).reshape(3)]
+            self._last_drive_ready = ready
+            self._last_drive_amp = [float(x) for x in np.asarray(r.drive_amplitude_m).reshape(3)]
+            vectors = (rate, r.in_phase, r.quadrature, r.true_rate_rad_s,
+                       r.drive_amplitude_m, r.sense_amplitude_m)
+            if not all(np.all(np.isfinite(np.asarray(v, dtype=float))) for v in vectors):
+                self._non_finite += 1
+                self.get_logger().error("non-finite reading dropped",
+                                        throttle_duration_sec=_THROTTLE_S)
+                continue
+            ns = self._stamp_ns(float(r.stamp_s))
+            if ns < 0:
+                continue
+            stamp = nanoseconds_to_stamp(ns)
+            if all(ready) or self._publish_unlocked:
+                if self._lin_acc == "passthrough":
+                    force = held_force
+                    if self._accel_std > 0.0:
+                        force = force + self._rng.normal(0.0, self._accel_std, 3)
+                    acc_cov = np.eye(3) * self._accel_std ** 2
+                else:
+                    force, acc_cov = None, None
+                self.pub_imu.publish(imu_message(stamp, self._frame_id, rate,
+                                                 self.rate_covariance, force, acc_cov))
+                self._published += 1
+                self._published_period += 1
+            else:
+                self._unlocked_dropped += 1
+            if self._aux_period_ns is not None and ns >= self._next_aux_ns:
+                self._next_aux_ns = ns + self._aux_period_ns - self._odr_half_ns
+                self.pub_in_phase.publish(self._vector3(stamp, r.in_phase))
+                self.pub_quadrature.publish(self._vector3(stamp, r.quadrature))
+                self.pub_true.publish(self._vector3(stamp, r.true_rate_rad_s))
+                self.pub_drive_amp.publish(self._vector3(stamp, r.drive_amplitude_m))
+                self.pub_sense_amp.publish(self._vector3(stamp, r.sense_amplitude_m))
+
+    def _raw_tips(self):
+        """Per axis (t, u2, u3) float arrays of the last update's raw samples."""
+        tips = self.triad.raw_tips()
+        out = []
+        for axis in tips:
+            t, u2, u3 = (np.asarray(a, dtype=float).reshape(-1) for a in axis)
+            out.append((t, u2, u3))
+        return out
+
+    def _publish_raw(self, model_t: float) -> None:
+        want_disp = self._disp_period_s is not None and model_t >= self._next_disp_t
+        if not (want_disp or self._raw_capture):
+            return
+        tips = self._raw_tips()
+        if not tips or any(len(t) == 0 for t, _, _ in tips):
+            return
+        if want_disp:
+            # Instantaneous tip displacement at the last raw sample of the update.
+            t_last = float(tips[0][0][-1])
+            stamp = nanoseconds_to_stamp(max(0, self._stamp_ns(t_last)))
+            drive = [u3[-1] for _, _, u3 in tips]      # drive along a3 (u3)
+            sense = [u2[-1] for _, u2, _ in tips]      # Coriolis sense along a2 (u2)
+            if np.all(np.isfinite(drive)) and np.all(np.isfinite(sense)):
+                self.pub_drive_disp.publish(self._vector3(stamp, drive))
+                self.pub_sense_disp.publish(self._vector3(stamp, sense))
+            self._next_disp_t = max(self._next_disp_t + self._disp_period_s,
+                                    t_last + 0.5 * self._disp_period_s)
+        if self._raw_capture:
+            self._capture(tips, model_t)
+
+    def _capture(self, tips, model_t: float) -> None:
+        if self._capture_end_t is None:
+            self._capture_end_t = (math.inf if self._raw_capture_max_s <= 0.0
+                                   else model_t + self._raw_capture_max_s)
+        n = min(len(t) for t, _, _ in tips)
+        t_ref = float(tips[0][0][0])
+        ref_ns = max(0, self._stamp_ns(t_ref))
+        sec, nanosec = divmod(ref_ns, 1_000_000_000)
+        block = np.empty((3, n, 3))
+        for i, (t, u2, u3) in enumerate(tips):
+            block[i, :, 0] = t[:n] - t_ref
+            block[i, :, 1] = u2[:n]
+            block[i, :, 2] = u3[:n]
+        if np.all(np.isfinite(block)):
+            msg = Float64MultiArray()
+            msg.layout.data_offset = 2
+            msg.layout.dim = [
+                MultiArrayDimension(label="axis", size=3, stride=3 * n * 3),
+                MultiArrayDimension(label="sample", size=n, stride=n * 3),
+                MultiArrayDimension(label="t_s,u2_m,u3_m", size=3, stride=3)]
+            msg.data = [float(sec), float(nanosec)] + block.reshape(-1).tolist()
+            self.pub_raw.publish(msg)
+        if model_t >= self._capture_end_t:
+            self.get_logger().info("raw capture finished")
+            self._capture_end_t = None
+            self.set_parameters([Parameter("raw_capture", Parameter.Type.BOOL, False)])
+
+    # ------------------------------------------------------------------ #
+    # Diagnostics
+    # ------------------------------------------------------------------ #
+    def health(self) -> NodeHealth:
+        """Snapshot of the node's state (also starts a new diagnostics period)."""
+        now_steady = self._steady.now().nanoseconds
+        elapsed = max(1e-9, (now_steady - self._last_diag_ns) / 1e9)
+        self._last_diag_ns = now_steady
+        now_ns = self.get_clock().now().nanoseconds
+        since = (None if self._last_accepted_ns is None
+                 else (now_ns - self._last_accepted_ns) / 1e9)
+        est = self.estimator
+        counters = {}
+        if self.triad is not None:
+            try:
+                counters = {str(k): int(v) for k, v in dict(self.triad.counters).items()}
+            except Exception:
+                counters = {}
+        h = NodeHealth(
+            node_name=self.get_name(), started=self.triad is not None,
+            drive_ready=list(self._last_drive_ready), drive_amplitude_m=list(self._last_drive_amp),
+            triad_counters=counters, received=self._received, accepted=est.accepted,
+            rejected_by_reason={r.value: n for r, n in est.counts.items()},
+            rejected_last_period=self._rejected_period,
+            input_rate_hz=self._accepted_period / elapsed,
+            stale=since is None or since > self._stale_timeout_s, seconds_since_input=since,
+            gaps=est.gap_count, clipped_derivatives=est.saturated, resets=self._resets,
+            restarts_after_gap=self._restarts, conversion_errors=self._conversion_errors,
+            published=self._published, output_rate_hz=self._published_period / elapsed,
+            output_data_rate_hz=self.output_rate_hz,
+            saturated_readings=self._saturated, saturated_last_period=self._saturated_period,
+            large_deflection_readings=self._large,
+            large_deflection_last_period=self._large_period,
+            non_finite_outputs=self._non_finite, unlocked_dropped=self._unlocked_dropped,
+            rejected_parameter_updates=self._param_rejections,
+            last_parameter_rejection=self._last_param_rejection,
+            mean_processing_s=self._proc_sum / self._proc_n if self._proc_n else 0.0,
+            max_processing_s=self._proc_max, mean_input_period_s=self._period_ema,
+            realtime_warn_ratio=self._rt_ratio)
+        self._accepted_period = self._rejected_period = self._published_period = 0
+        self._saturated_period = self._large_period = 0
+        self._proc_sum, self._proc_n, self._proc_max = 0.0, 0, 0.0
+        return h
+
+    def _publish_diagnostics(self) -> None:
+        try:
+            h = self.health()
+            self.pub_diag.publish(diagnostic_array(h, self.get_clock().now().to_msg()))
+            if h.received and h.stale:
+                self.get_logger().warn("input stale", throttle_duration_sec=_THROTTLE_S)
+        except Exception as exc:
+            self.get_logger().error(f"diagnostics failed: {exc}",
+                                    throttle_duration_sec=_THROTTLE_S)
+
+
+def make_executor():
+    """EventsExecutor (steadier at 1 kHz) if this rclpy has it, else single-threaded."""
+    try:
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor()
+    except Exception:  # pragma: no cover - older rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        return SingleThreadedExecutor()
+
+
+def main(args=None) -> int:
+    rclpy.init(args=args)
+    node = None
+    status = 0
+    try:
+        node = GyroNode()
+        executor = make_executor()
+        executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (GyroSimError, InvalidParameterValueException, InvalidParameterTypeException,
+            ParameterUninitializedException, ValueError) as exc:
+        print(f"gyro_node: {type(exc).__name__}: {exc}", file=sys.stderr)
+        status = 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return status
+
+
+if __name__ == "__main__":
+    sys.exit(main())
