@@ -128,6 +128,11 @@ class FirstOrderForm:
         output[1, n:size] = model.basis.tip_shape
         self.tip_output = output                 # (u2(L), u3(L)) = tip_output @ y
         self.mode_blocks = _mode_blocks(self.a_terms, n)
+        self.undamped = not np.any(model.damping)
+
+    def conservative(self, angular_acceleration: np.ndarray) -> np.ndarray:
+        """Per step: True where the step's system conserves energy (no damping, omega1' = 0)."""
+        return np.logical_and(self.undamped, np.asarray(angular_acceleration)[..., 0] == 0.0)
 
     def decoupled(self, spring_n_per_m: np.ndarray) -> bool:
         """True when A splits into one 4 x 4 block per mode (orthogonal modes, no f_D)."""
@@ -269,11 +274,15 @@ class BankOperator:
     defective: np.ndarray
 
 
-def decompose(form: FirstOrderForm, a: np.ndarray, decoupled: bool = False) -> BankOperator:
+def decompose(form: FirstOrderForm, a: np.ndarray, decoupled: bool = False,
+              conservative: np.ndarray | None = None) -> BankOperator:
     """Batched eigen-decomposition of A (B, s, s) in frequency-scaled states.
 
     With ``decoupled`` (see :meth:`FirstOrderForm.decoupled`) each mode's 4 x 4
     block is decomposed on its own, in one batched call: same result, less work.
+    Where ``conservative[b]`` (no damping, omega1' = 0: a gyroscopic Hamiltonian
+    system) the rounding-level real parts of oscillatory eigenvalues are cleared,
+    so an undamped beam keeps its energy exactly over hour-long runs.
     """
     scale = form.scale
     scaled = (a * scale[:, None]) / scale[None, :]
@@ -286,6 +295,9 @@ def decompose(form: FirstOrderForm, a: np.ndarray, decoupled: bool = False) -> B
     condition = (np.abs(vectors_scaled).sum(axis=1).max(axis=1)
                  * np.abs(inverse_scaled).sum(axis=1).max(axis=1))
     defective = ~np.isfinite(condition) | (condition > _DEFECTIVE_CONDITION)
+    if conservative is not None and np.any(conservative):
+        rounding = np.abs(rates.real) < 1e-9 * np.abs(rates)
+        rates = np.where(conservative[:, None] & rounding, 1j * rates.imag, rates)
     vectors = vectors_scaled / scale[None, :, None]
     inverse = inverse_scaled * scale[None, None, :]
     return BankOperator(rates, vectors, inverse, form.tip_output @ vectors, a, defective)
@@ -373,7 +385,8 @@ class OperatorCache:
         self.misses += 1
         a = self.form.a_matrix(inputs.angular_velocity, inputs.angular_acceleration,
                                inputs.spring_n_per_m)
-        operator = decompose(self.form, a, self.form.decoupled(inputs.spring_n_per_m))
+        operator = decompose(self.form, a, self.form.decoupled(inputs.spring_n_per_m),
+                             self.form.conservative(inputs.angular_acceleration))
         self._entries[key] = operator
         if len(self._entries) > self.max_entries:
             self._entries.popitem(last=False)
@@ -445,6 +458,8 @@ class BeamBank:
         offsets = check_offsets(sample_offsets_s, duration)
         if inputs.count != self.count:
             raise InputError(f"inputs have {inputs.count} rows for a bank of {self.count} beams")
+        if duration == 0.0:
+            return np.repeat(self.tip_displacements()[:, None, :], offsets.size, axis=1)
         operator = self.cache.get(inputs)
         b = self.form.b_vector(inputs)
         if drive is None:
@@ -610,7 +625,7 @@ class _TrackChunk:
         self.edges = edges
         self.which = which.reshape(-1)
         self.operator = decompose(form, form.a_matrix(unique[:, :3], unique[:, 3:6], unique[:, 6:8]),
-                                  form.decoupled(unique[:, 6:8]))
+                                  form.decoupled(unique[:, 6:8]), form.conservative(unique[:, 3:6]))
         self.b = form.b_vector(inputs)
         self.g = np.broadcast_to(np.array(drive.amplitude_n) @ form.g_terms, self.b.shape)
         count = len(self.which)
@@ -626,22 +641,36 @@ class _TrackChunk:
                           self.phase0[steps], offsets[:, None])[:, 0, :]
 
     def propagate(self, states: np.ndarray) -> None:
-        """Fill states[1:] from states[0], step by step (exact transitions)."""
+        """Fill states[1:] from states[0], step by step (exact transitions).
+
+        Transitions Phi = V e^{Lambda h} V^-1 are formed once per distinct
+        (operator, step length) pair; the forced part r only where b or g act.
+        """
         count = len(self.which)
-        steps = np.arange(count)
         durations = np.diff(self.edges)
-        op = self.which
+        pairs, pair_of_step = np.unique(np.column_stack([self.which, durations]), axis=0,
+                                        return_inverse=True)
+        pair_of_step = pair_of_step.reshape(-1)
+        op = pairs[:, 0].astype(int)
         vectors, inverse = self.operator.vectors[op], self.operator.inverse[op]
-        forced = np.einsum("kis,ks->ki", vectors,
-                           self._modal(steps, np.zeros((count, vectors.shape[1]), complex), durations)).real
-        decay = np.exp(self.operator.rates[op] * durations[:, None])
-        transition = np.einsum("kis,ks,ksj->kij", vectors, decay, inverse).real
-        defective = self.operator.defective[op]
+        decay = np.exp(self.operator.rates[op] * pairs[:, 1:2])
+        transition = np.einsum("kis,ks,ksj->kij", vectors, decay, inverse).real[pair_of_step]
+        forced = np.zeros((count, vectors.shape[1]))
+        if np.any(self.b) or np.any(self.g):
+            steps = np.arange(count)
+            step_vectors = self.operator.vectors[self.which]
+            response = self._modal(steps, np.zeros((count, vectors.shape[1]), complex), durations)
+            forced = np.einsum("kis,ks->ki", step_vectors, response).real
+        defective = self.operator.defective[self.which]
+        if np.any(defective):
+            for k in range(count):
+                states[k + 1] = (self._dense(k, states[k], durations[k:k + 1])[0] if defective[k]
+                                 else transition[k] @ states[k] + forced[k])
+            return
+        state = states[0]
         for k in range(count):
-            if defective[k]:
-                states[k + 1] = self._dense(k, states[k], durations[k:k + 1])[0]
-            else:
-                states[k + 1] = transition[k] @ states[k] + forced[k]
+            state = transition[k] @ state + forced[k]
+            states[k + 1] = state
 
     def samples(self, states: np.ndarray, steps: np.ndarray, times: np.ndarray) -> np.ndarray:
         """Tip displacements at ``times`` in ``steps`` of this chunk."""

@@ -94,11 +94,12 @@ def simulate_reference(model: BeamModel, time_s: np.ndarray, motion_at: MotionAt
     if time_s[-1] == time_s[0]:
         state = np.tile(y0, (time_s.size, 1))
     else:
-        result = solve_ivp(rhs, (time_s[0], time_s[-1]), y0, method="DOP853", t_eval=time_s,
+        distinct, repeat = np.unique(time_s, return_inverse=True)
+        result = solve_ivp(rhs, (time_s[0], time_s[-1]), y0, method="DOP853", t_eval=distinct,
                            rtol=rtol, atol=atol, dense_output=False)
         if not result.success:
             raise GyroSimError(f"reference solver failed: {result.message}")
-        state = result.y.T
+        state = result.y.T[repeat.reshape(-1)]
     u2, u3 = tip_displacements(model, state)
     return Trajectory(time_s, state, u2, u3)
 
