@@ -12,13 +12,14 @@ import numpy as np
 
 from gyro_sim_ros.errors import GyroSimError
 from gyro_sim_ros.physics.damping import ModalDamping
+from gyro_sim_ros.physics.engine import BeamEngine, DriveInput, ramp_inputs, simulate_track
 from gyro_sim_ros.physics.equations import BeamModel
 from gyro_sim_ros.physics.forces import HarmonicDrive
 from gyro_sim_ros.physics.frequency import MODELS, closed_form_frequencies
 from gyro_sim_ros.physics.modes import eigenvalue_roots, exact_basis, natural_frequencies_rad_s
 from gyro_sim_ros.physics.motion import BaseMotion
 from gyro_sim_ros.physics.parameters import PRESETS, preset
-from gyro_sim_ros.physics.reference import drive_forces, ramp_motion, simulate_reference
+from gyro_sim_ros.physics.reference import drive_forces, ramp_motion, simulate_reference, tip_displacements
 
 MAX_RANGE_POINTS = 1_000_000
 MAX_SAMPLES = 10_000_000
@@ -141,9 +142,17 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     drive = HarmonicDrive(args.drive_force, drive_rad_s, direction=3)
     period = 2.0 * np.pi / drive_rad_s
     time_s = np.arange(args.periods * args.samples_per_period + 1) * (period / args.samples_per_period)
-    result = simulate_reference(model, time_s, ramp_motion(_motion_from_args(args)), drive_forces(drive))
+    motion = _motion_from_args(args)
+    if args.solver == "reference":
+        result = simulate_reference(model, time_s, ramp_motion(motion), drive_forces(drive))
+        tips = np.column_stack([result.tip_u2_m, result.tip_u3_m])
+    else:
+        phase = 0.0
+        engine_drive = DriveInput(tuple(drive.amplitude_n * drive.unit_vector), drive_rad_s, phase)
+        _, states = simulate_track(model, time_s, ramp_inputs(motion, time_s), engine_drive)
+        tips = np.column_stack(tip_displacements(model, states))
     print("t,u2_tip,u3_tip")
-    for t, u2, u3 in zip(result.time_s, result.tip_u2_m, result.tip_u3_m):
+    for t, (u2, u3) in zip(time_s, tips):
         print(f"{t:.12g},{u2:.12g},{u3:.12g}")
     return 0
 
@@ -163,15 +172,21 @@ def cmd_demo(args: argparse.Namespace) -> int:
     print(f"Table 3 microgyroscope, r = M_L/(mL) = {params.mass_ratio:.4f}")
     print("natural frequencies (Eq. 10) [rad/s]: " + ", ".join(f"{f:.1f}" for f in freqs))
     model = BeamModel.build(params, 2, damping=ModalDamping.uniform(1000.0))
-    drive = HarmonicDrive(1e-9, float(freqs[0]))
     period = 2 * np.pi / freqs[0]
-    time_s = np.linspace(0.0, 40 * period, 40 * 32 + 1)
     for omega1 in (0.0, 20.0, 60.0):
-        run = simulate_reference(model, time_s, ramp_motion(BaseMotion(angular_velocity=(omega1, 0, 0))),
-                                 drive_forces(drive))
-        tail = slice(-32 * 5, None)
-        print(f"omega1 = {omega1:5.1f} rad/s: drive |u3| = {np.abs(run.tip_u3_m[tail]).max():.3e} m,"
-              f" sense |u2| = {np.abs(run.tip_u2_m[tail]).max():.3e} m after 40 periods")
+        engine = BeamEngine(model, DriveInput((0.0, 1e-9), float(freqs[0])))
+        engine.step(40 * period, BaseMotion(angular_velocity=(omega1, 0, 0)))
+        tips = engine.step(5 * period, BaseMotion(angular_velocity=(omega1, 0, 0)),
+                           sample_offsets_s=np.linspace(0, 5 * period, 161))
+        print(f"omega1 = {omega1:5.1f} rad/s: drive |u3| = {np.abs(tips[:, 1]).max():.3e} m,"
+              f" sense |u2| = {np.abs(tips[:, 0]).max():.3e} m after 45 periods (Q = 1000, F = 1 nN)")
+    return 0
+
+
+def cmd_characterize(args: argparse.Namespace) -> int:
+    """Datasheet characterisation of the emulated gyroscope triad (table + PNGs)."""
+    from gyro_sim_ros.sensor.characterize import characterize
+    characterize(args.preset, Path(args.out), seed=args.seed, quick=args.quick)
     return 0
 
 
@@ -215,8 +230,9 @@ def build_parser() -> argparse.ArgumentParser:
             sim.add_argument(f"--{name}{i}", type=_finite_float, default=0.0, help=f"{name}{i} [{unit}]")
             sim.add_argument(f"--{name}{i}-dot", type=_finite_float, default=0.0,
                              help=f"d{name}{i}/dt [{unit}/s], constant")
-    sim.add_argument("--solver", choices=["reference"], default="reference",
-                     help="reference: scipy solve_ivp DOP853")
+    sim.add_argument("--solver", choices=["engine", "reference"], default="engine",
+                     help="engine: exact stepping, motion held at each sample interval's midpoint "
+                          "(default); reference: scipy solve_ivp DOP853 on the continuous ramp")
     sim.set_defaults(func=cmd_simulate)
 
     fig = sub.add_parser("figures", help="write the paper's Figs. 3-4 (CSV + PNG)",
@@ -230,6 +246,16 @@ def build_parser() -> argparse.ArgumentParser:
     demo = sub.add_parser("demo", help="a short tour of the physics core",
                           description="Print the Table 3 frequencies and a short driven simulation.")
     demo.set_defaults(func=cmd_demo)
+
+    char = sub.add_parser("characterize", help="datasheet characterisation of the emulated sensor triad",
+                          description="Scale factor, nonlinearity, bandwidth, Allan deviation (ARW, bias "
+                                      "instability), cross-axis, g- and V x omega sensitivity; table + PNGs.")
+    char.add_argument("--preset", choices=["table3", "table3_matched", "table3_ideal"], default="table3",
+                      help="sensor preset (default table3)")
+    char.add_argument("--out", default="out/sensor", help="output folder for the PNGs (default out/sensor)")
+    char.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    char.add_argument("--quick", action="store_true", help="short records (< 30 s)")
+    char.set_defaults(func=cmd_characterize)
     return parser
 
 

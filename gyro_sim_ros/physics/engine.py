@@ -349,6 +349,69 @@ def bank_modal(rates: np.ndarray, eta0: np.ndarray, beta: np.ndarray, gamma: np.
             + half_gamma * (rot * conv[1] - conv[2] / rot))
 
 
+_REGULAR = 3e-2   # |rate - c| h above which the harmonic-coefficient form is used
+
+
+def propagate(form: FirstOrderForm, operator: BankOperator, states: np.ndarray, b: np.ndarray,
+              g: np.ndarray, omega: np.ndarray, phase0: np.ndarray, offsets: np.ndarray,
+              duration: float) -> tuple[np.ndarray, np.ndarray]:
+    """Tips at ``offsets`` (B, K, 2) and states at ``duration`` (B, s) of one bank step.
+
+    Usually in the harmonic-coefficient form eta(tau) = e^{lambda tau} A + C
+    + P e^{i w tau} + N e^{-i w tau} (one complex exponential per sample and mode,
+    projected on the tip outputs before anything else); where a rate comes within
+    0.03 / h of 0 or of +-i omega (near an undamped resonance) the whole step uses the
+    exprel form of :func:`bank_modal` instead; defective beams use the exponential.
+    """
+    inverse = operator.inverse
+    eta0 = np.einsum("bij,bj->bi", inverse, states)
+    beta = np.einsum("bij,bj->bi", inverse, b)
+    gamma = np.einsum("bij,bj->bi", inverse, g)
+    rates = operator.rates
+    spin = 1j * omega[:, None]
+    scale = max(duration, float(offsets.max(initial=0.0)))
+    regular = ((beta == 0) | (np.abs(rates) * scale > _REGULAR)) & (
+        (gamma == 0) | ((np.abs(spin - rates) * scale > _REGULAR) & (np.abs(spin + rates) * scale > _REGULAR)))
+    if regular.all():
+        tips, end = _coefficient_form(operator, eta0, beta, gamma, spin, phase0, offsets, duration)
+    else:
+        eta = bank_modal(rates, eta0, beta, gamma, omega, phase0, np.append(offsets, duration))
+        tips = np.einsum("bks,bos->bko", eta[:, :-1, :], operator.tip_vectors).real
+        end = eta[:, -1, :]
+    new_states = np.einsum("bis,bs->bi", operator.vectors, end).real
+    for beam in np.nonzero(operator.defective)[0]:
+        exact = augmented_states(operator.generator[beam], states[beam], b[beam], g[beam],
+                                 omega[beam], phase0[beam], np.append(offsets, duration))
+        tips[beam] = exact[:-1] @ form.tip_output.T
+        new_states[beam] = exact[-1]
+    return tips, new_states
+
+
+def _coefficient_form(operator: BankOperator, eta0: np.ndarray, beta: np.ndarray, gamma: np.ndarray,
+                      spin: np.ndarray, phase0: np.ndarray, offsets: np.ndarray,
+                      duration: float) -> tuple[np.ndarray, np.ndarray]:
+    """Tips and end modal state through A, C, P, N (see :func:`propagate`)."""
+    rates = operator.rates
+    rot = np.exp(1j * phase0)[:, None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        c = np.where(beta == 0, 0.0, -beta / rates)
+        p = np.where(gamma == 0, 0.0, gamma * rot / (2j * (spin - rates)))
+        n = np.where(gamma == 0, 0.0, gamma / rot / (2j * (spin + rates)))
+    a = eta0 - c - p - n
+    w_plus = np.exp(spin * duration)
+    end = np.exp(rates * duration) * a + c + p * w_plus + n / w_plus
+    tips = np.zeros((rates.shape[0], offsets.size, 2))
+    if offsets.size:
+        weights = operator.tip_vectors                                 # (B, 2, s)
+        decaying = np.exp(rates[:, None, :] * offsets[None, :, None]) * a[:, None, :]
+        harmonic = np.exp(spin * offsets[None, :])[:, :, None]         # (B, K, 1)
+        pw = np.einsum("bs,bos->bo", p, weights)[:, None, :]
+        nw = np.einsum("bs,bos->bo", n, weights)[:, None, :]
+        cw = np.einsum("bs,bos->bo", c, weights)[:, None, :]
+        tips = (np.einsum("bks,bos->bko", decaying, weights) + cw + harmonic * pw + nw / harmonic).real
+    return tips, end
+
+
 def augmented_states(a: np.ndarray, state: np.ndarray, b: np.ndarray, g: np.ndarray,
                      omega: float, phase0: float, tau: np.ndarray) -> np.ndarray:
     """Exact states y(tau_k) (K, s) through expm of [[A, g, 0, b], oscillator, 0] (any A)."""
@@ -470,18 +533,8 @@ class BeamBank:
             g = _stacked("drive amplitude_n", drive.amplitude_n, 2, self.count) @ self.form.g_terms
             omega = np.broadcast_to(np.asarray(drive.frequency_rad_s, dtype=float), (self.count,))
             phase0 = np.broadcast_to(np.asarray(drive.phase0_rad, dtype=float), (self.count,))
-        taus = np.append(offsets, duration)
-        eta0 = np.einsum("bij,bj->bi", operator.inverse, self.states)
-        beta = np.einsum("bij,bj->bi", operator.inverse, b)
-        gamma = np.einsum("bij,bj->bi", operator.inverse, g)
-        eta = bank_modal(operator.rates, eta0, beta, gamma, omega, phase0, taus)
-        tips = np.einsum("bks,bos->bko", eta[:, :-1, :], operator.tip_vectors).real
-        new_states = np.einsum("bis,bs->bi", operator.vectors, eta[:, -1, :]).real
-        for beam in np.nonzero(operator.defective)[0]:
-            exact = augmented_states(operator.generator[beam], self.states[beam], b[beam], g[beam],
-                                     omega[beam], phase0[beam], taus)
-            tips[beam] = exact[:-1] @ self.form.tip_output.T
-            new_states[beam] = exact[-1]
+        tips, new_states = propagate(self.form, operator, self.states, b, g, omega, phase0,
+                                     offsets, duration)
         self.states = new_states
         self.time_s += duration
         return tips
@@ -545,6 +598,22 @@ def check_offsets(offsets: np.ndarray | None, duration: float) -> np.ndarray:
     if not np.all(np.isfinite(offsets)) or np.any(offsets < 0.0) or np.any(offsets > duration * (1 + 1e-12) + 1e-15):
         raise InputError("sample offsets must be finite and within [0, duration]")
     return np.clip(offsets, 0.0, duration)
+
+
+def ramp_inputs(initial: BaseMotion, step_edges_s: np.ndarray) -> StepInputs:
+    """Piecewise-constant inputs for a motion whose dV/dt and d omega/dt are constant.
+
+    Each step holds the motion at its midpoint (second-order accurate in the step
+    length for V and omega; dV/dt and d omega/dt are exact). ``initial`` is the
+    motion at ``step_edges_s[0]``.
+    """
+    edges = np.asarray(step_edges_s, dtype=float)
+    mid = 0.5 * (edges[:-1] + edges[1:]) - edges[0]
+    velocity = initial.velocity + mid[:, None] * initial.acceleration
+    rate = initial.angular_velocity + mid[:, None] * initial.angular_acceleration
+    specific = initial.acceleration + np.cross(rate, velocity) - initial.gravity
+    count = mid.size
+    return StepInputs(rate, np.broadcast_to(initial.angular_acceleration, (count, 3)), specific)
 
 
 _TRACK_CHUNK = 32768      # steps decomposed and propagated together in the batch path

@@ -194,7 +194,7 @@ class DriveConfig:
     pll_bandwidth_hz: float = 20.0
     max_force_factor: float = 4.0
     pull_range: float = 0.05
-    detector_bandwidth_hz: float = 500.0
+    detector_bandwidth_hz: float = 200.0
     loop_period_s: float = 1e-3
     ready_amplitude_tolerance: float = 0.01
     ready_phase_tolerance_rad: float = 0.01

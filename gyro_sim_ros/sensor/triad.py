@@ -1,0 +1,254 @@
+"""The three-axis gyroscope: three beams along x, y, z of the IMU frame.
+
+Beam k has a1 along IMU axis k; a2, a3 follow cyclically ((x,y,z), (y,z,x), (z,x,y)),
+so each beam frame is right-handed. With R_k = [a1 a2 a3] (IMU components), a
+lever arm r_k of its root and the IMU motion (omega, omega_dot, specific force f
+at the IMU origin, f = dV/dt + omega x V - g), beam k sees
+
+    omega_k = R_k^T omega,  omega_dot_k = R_k^T omega_dot,
+    f_k = R_k^T (f + omega_dot x r_k + omega x (omega x r_k)).
+
+Every cross-axis effect (centrifugal detuning, omega2 omega3 and omega1_dot
+quadrature, V x omega specific forces of Section 5.6, g sensitivity) then comes
+out of the beam physics of each axis.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from gyro_sim_ros.errors import InputError, ParameterError
+from gyro_sim_ros.physics.motion import BaseMotion
+from gyro_sim_ros.sensor.calibration import Calibration, calibrate
+from gyro_sim_ros.sensor.chain import SensorChain
+from gyro_sim_ros.sensor.config import K_BOLTZMANN, SensorConfig, arw_to_rad_sqrt_s, deg_h_to_rad_s
+
+
+class LargeDeflectionWarning(UserWarning):
+    """A beam's tip deflection exceeded the small-deflection limit of the linear model."""
+
+
+@dataclass(frozen=True, eq=False)
+class GyroReading:
+    """One output-data-rate sample of the triad (IMU frame, axis k = beam k).
+
+    Attributes
+    ----------
+    stamp_s : float
+        Time of the sample [s].
+    rate_rad_s : ndarray (3,)
+        Calibrated emulated rate [rad/s]: (in-phase - ZRO) / SF plus the bias
+        terms (turn-on, instability, random walk), clipped to the range.
+    in_phase, quadrature : ndarray (3,)
+        The two demodulator channels divided by SF [rad/s-equivalent]; in_phase is
+        before ZRO removal, bias terms and clipping.
+    true_rate_rad_s : ndarray (3,)
+        The angular velocity held by the engine at that time [rad/s].
+    drive_amplitude_m, sense_amplitude_m : ndarray (3,)
+        Demodulated tip amplitudes |u3|, |u2| at the drive frequency [m].
+    drive_ready, saturated, large_deflection : ndarray (3,) bool
+        Drive locked; output clipped at the range or ADC clipped since the last
+        sample; some |u| > small_deflection_limit * L since the last sample.
+    """
+
+    stamp_s: float
+    rate_rad_s: np.ndarray
+    in_phase: np.ndarray
+    quadrature: np.ndarray
+    true_rate_rad_s: np.ndarray
+    drive_amplitude_m: np.ndarray
+    sense_amplitude_m: np.ndarray
+    drive_ready: np.ndarray
+    saturated: np.ndarray
+    large_deflection: np.ndarray
+
+
+def _gm_allan_peak() -> float:
+    """max over x of AVAR/sigma^2 of a first-order Gauss-Markov process, x = tau / T."""
+    x = np.linspace(0.2, 10.0, 20001)
+    f = (2 * x - 3 + 4 * np.exp(-x) - np.exp(-2 * x)) / x**2
+    return float(f.max())
+
+
+_GM_PEAK = _gm_allan_peak()          # ~0.3788 at x ~ 1.89
+
+
+def gauss_markov_sigma_rad_s(config: SensorConfig) -> float:
+    """Stationary sigma of the GM bias whose Allan-deviation peak is 0.664 B [rad/s]."""
+    return 0.664 * deg_h_to_rad_s(config.noise.bias_instability_deg_h) / math.sqrt(_GM_PEAK)
+
+
+class BiasModel:
+    """Turn-on bias + Gauss-Markov bias instability + rate random walk, per axis [rad/s]."""
+
+    def __init__(self, config: SensorConfig, rng: np.random.Generator, count: int = 3) -> None:
+        noise = config.noise
+        self.dt = 1.0 / config.electronics.output_rate_hz
+        self.turn_on = rng.standard_normal(count) * deg_h_to_rad_s(noise.turn_on_bias_deg_h)
+        self.sigma_gm = gauss_markov_sigma_rad_s(config)
+        self.phi = math.exp(-self.dt / noise.bias_correlation_time_s)
+        self.gm = rng.standard_normal(count) * self.sigma_gm
+        self.rrw = deg_h_to_rad_s(noise.rate_random_walk_deg_h_sqrt_h) / 60.0     # rad/s/sqrt(s)
+        self.walk = np.zeros(count)
+        self.rng = rng
+        self.active = self.sigma_gm > 0 or self.rrw > 0
+
+    def next(self) -> np.ndarray:
+        """Bias of the next ODR sample (advances the processes by one ODR period)."""
+        if self.active:
+            w = self.rng.standard_normal((2, self.turn_on.size))
+            self.gm = self.phi * self.gm + math.sqrt(1 - self.phi**2) * self.sigma_gm * w[0]
+            self.walk = self.walk + self.rrw * math.sqrt(self.dt) * w[1]
+        return self.turn_on + self.gm + self.walk
+
+
+def thermomechanical_rate_psd(config: SensorConfig) -> float:
+    """One-sided rate-equivalent PSD of the Brownian force [(rad/s)^2/Hz].
+
+    The band-pass Brownian force (one-sided PSD 4 k T c_s at the tip) has an
+    in-phase-with-Coriolis baseband part of one-sided PSD 2 * 4 k T c_s; the
+    tip-referred Coriolis force is 2 m_eff A omega_d omega1, so
+    S_omega = 8 k T c_s / (2 m_eff A omega_d)^2.
+    """
+    dev = config.device
+    m_eff, _ = dev.modal_tip()
+    _, c_sense = dev.tip_damping_n_s_m()
+    w_d, _ = dev.natural_frequencies_rad_s()
+    gain = 2.0 * m_eff * config.drive.amplitude_setpoint_m * w_d
+    return 8.0 * K_BOLTZMANN * dev.temperature_k * c_sense / gain**2
+
+
+class GyroTriad:
+    """Emulated three-axis vibrating-beam gyroscope (see module docstring and docs/SENSOR.md).
+
+    Parameters
+    ----------
+    config : SensorConfig
+    seed : int
+        Seed of every random process (bit-for-bit reproducible for a given seed
+        and the same sequence of update calls).
+    start_time_s : float
+        Power-on time; the drive starts from rest (start-up transient emulated).
+    calibration : Calibration or None
+        Factory calibration; None runs :func:`calibrate` (cached per config).
+    """
+
+    def __init__(self, config: SensorConfig | None = None, seed: int = 0, start_time_s: float = 0.0,
+                 calibration: Calibration | None = None) -> None:
+        config = SensorConfig() if config is None else config
+        if calibration is None:
+            calibration = calibrate(config)
+        elif not calibration.matches(config):
+            raise ParameterError("calibration was made for a different device/drive/electronics config")
+        self.config = config
+        self.calibration = calibration
+        chain_seq, bias_seq = np.random.SeedSequence(seed).spawn(2)
+        self.chain = SensorChain(config, 3, np.random.default_rng(chain_seq), start_time_s)
+        self.bias = BiasModel(config, np.random.default_rng(bias_seq))
+        self.rotations = config.mounting.rotations()
+        self.lever_arms = np.array(config.mounting.lever_arm_m)
+        self.motion = BaseMotion()
+        self.time_s = float(start_time_s)
+        self.output_rate_hz = config.electronics.output_rate_hz
+        self.counters = {"updates": 0, "readings": 0, "saturations": 0, "adc_clips": 0,
+                         "large_deflections": 0, "drive_not_ready": 0}
+        self._raw = (np.zeros(0), np.zeros((3, 0)), np.zeros((3, 0)))
+        self._large_prev = np.zeros(3, bool)
+        sf = calibration.scale_factor_m_per_rad_s
+        noise, ele = config.noise, config.electronics
+        pick = noise.pickoff_noise_m_sqrt_hz ** 2
+        if ele.adc_bits is not None:
+            lsb = 2 * ele.sense_adc_full_scale_m / 2 ** ele.adc_bits
+            pick += lsb**2 / (6.0 * config.raw_sample_rate_hz)
+        thermal = thermomechanical_rate_psd(config) if noise.thermomechanical else 0.0
+        density = math.sqrt(thermal + 2.0 * pick / sf**2)
+        self.rate_noise_density_rad_s_sqrt_hz = np.full(3, density)
+        self.rate_variance_rad2_s2 = np.full(3, density**2 * ele.lpf_noise_bandwidth_hz
+                                             + gauss_markov_sigma_rad_s(config) ** 2)
+
+    # ------------------------------------------------------------------ inputs
+    def beam_inputs(self, motion: BaseMotion) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(omega_k, omega_dot_k, f_k) of the three beams (3, 3) for an IMU-frame motion."""
+        w, dw = motion.angular_velocity, motion.angular_acceleration
+        r = self.lever_arms
+        f_root = (motion.specific_force[None, :] + np.cross(dw[None, :], r)
+                  + np.cross(w[None, :], np.cross(w[None, :], r)))
+        rt = np.transpose(self.rotations, (0, 2, 1))                 # R_k^T
+        return rt @ w, rt @ dw, np.einsum("kij,kj->ki", rt, f_root)
+
+    def set_electrostatic_springs(self, sense_n_per_m: float, drive_n_per_m: float) -> None:
+        """Change the tip springs (f_D2, f_D3) of all beams from now on (e.g. a tuning step)."""
+        self.chain.spring[:, 0] = sense_n_per_m
+        self.chain.spring[:, 1] = drive_n_per_m
+
+    # ------------------------------------------------------------------ stepping
+    def update(self, stamp_s: float, motion: BaseMotion) -> list[GyroReading]:
+        """Hold the previous motion up to ``stamp_s``, then hold ``motion``; readings crossed."""
+        if not isinstance(motion, BaseMotion):
+            raise InputError("motion must be a BaseMotion")
+        stamp = float(stamp_s)
+        if not math.isfinite(stamp) or stamp < self.time_s - 1e-12:
+            raise InputError(f"stamp {stamp!r} is before the triad time {self.time_s!r}")
+        readings: list[GyroReading] = []
+        if stamp > self.time_s:
+            w, dw, f = self.beam_inputs(self.motion)
+            out = self.chain.advance(stamp, w, dw, f)
+            self._raw = (out.raw_t, out.raw_u[:, :, 0], out.raw_u[:, :, 1])
+            readings = self._readings(out)
+        else:
+            self._raw = (np.zeros(0), np.zeros((3, 0)), np.zeros((3, 0)))
+        self.time_s = max(stamp, self.time_s)
+        self.motion = motion
+        self.counters["updates"] += 1
+        return readings
+
+    def _readings(self, out) -> list[GyroReading]:
+        readings = []
+        cal = self.calibration
+        limit = self.config.electronics.range_rad_s
+        true_rate = np.array(self.motion.angular_velocity, dtype=float)
+        defl_limit = self.config.electronics.small_deflection_limit
+        for i, stamp in enumerate(out.stamps):
+            rate, in_phase, quad = cal.rate_rad_s(out.z_rel[i])
+            rate = rate + self.bias.next()
+            saturated = (np.abs(rate) > limit) | out.adc_clipped[i]
+            rate = np.clip(rate, -limit, limit)
+            large = out.max_deflection[i] > defl_limit
+            if np.any(large & ~self._large_prev):
+                warnings.warn(f"tip deflection {out.max_deflection[i].max():.3g} L exceeds the "
+                              f"small-deflection limit {defl_limit} L (linear beam model)",
+                              LargeDeflectionWarning, stacklevel=3)
+            self._large_prev = large
+            self.counters["readings"] += 1
+            self.counters["saturations"] += int(saturated.sum())
+            self.counters["adc_clips"] += int(out.adc_clipped[i].sum())
+            self.counters["large_deflections"] += int(large.sum())
+            self.counters["drive_not_ready"] += int((~out.ready[i]).sum())
+            readings.append(GyroReading(
+                stamp_s=float(stamp), rate_rad_s=rate, in_phase=in_phase, quadrature=quad,
+                true_rate_rad_s=true_rate.copy(), drive_amplitude_m=out.drive_amplitude[i].copy(),
+                sense_amplitude_m=out.sense_amplitude[i].copy(), drive_ready=out.ready[i].copy(),
+                saturated=saturated, large_deflection=large))
+        return readings
+
+    def raw_tips(self) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """Raw measured (t [s], u2 [m], u3 [m]) samples of the last update, one tuple per axis."""
+        t, u2, u3 = self._raw
+        return [(t, u2[k], u3[k]) for k in range(3)]
+
+    @property
+    def drive_ready(self) -> np.ndarray:
+        """Current drive_ready flags (3,)."""
+        return self.chain.ready.copy()
+
+    def arw_deg_sqrt_h(self) -> np.ndarray:
+        """Predicted ARW from the white rate noise density [deg/sqrt(h)]."""
+        return self.rate_noise_density_rad_s_sqrt_hz / math.sqrt(2) / (math.pi / 180) * 60
+
+
+__all__ = ["GyroTriad", "GyroReading", "BiasModel", "LargeDeflectionWarning",
+           "thermomechanical_rate_psd", "gauss_markov_sigma_rad_s", "arw_to_rad_sqrt_s"]
