@@ -177,7 +177,7 @@ def test_help_exits_zero(sub, capsys):
 # ------------------------------------------------------------------ figures
 def test_figures_writes_csv_and_pngs(tmp_path, capsys):
     pytest.importorskip("matplotlib")
-    code, out, err = run(["figures", "--out", str(tmp_path), "--omega1-max", "100"], capsys)
+    code, out, err = run(["figures", "--out", str(tmp_path), "--omega1-max", "100", "--no-responses"], capsys)
     assert code == 0, err
     written = [line for line in out.splitlines() if line]
     assert len(written) == 3
@@ -196,3 +196,17 @@ def test_figures_writes_csv_and_pngs(tmp_path, capsys):
     rlo, _ = ib.rotor_pair(T1["E"], T1["I"], T1["m"], T1["L"], T1["ML"], col["omega1"])
     assert_allclose(col["difference_lower"], lo - rlo, rtol=1e-9)
     assert np.all(np.diff(col["difference_lower"]) < 0) and np.all(col["difference_lower"] > 0)
+
+
+def test_response_figures_show_section_5_5(tmp_path, capsys):
+    """Figs. 10-11 data: dV1/dt and dV3/dt leave u2 at zero, dV2/dt deflects it (negative for +dV2/dt)."""
+    pytest.importorskip("matplotlib")
+    code, out, err = run(["figures", "--out", str(tmp_path)], capsys)
+    assert code == 0, err
+    header, data = _csv((tmp_path / "fig10_11_linear_acceleration.csv").read_text())
+    col = {name: data[:, i] for i, name in enumerate(header)}
+    assert np.all(col["u2[dV1/dt = 50 m/s^2]"] == 0.0)
+    assert np.all(col["u2[dV3/dt = 50 m/s^2]"] == 0.0)
+    assert col["u2[dV2/dt = 50 m/s^2]"].min() < 0.0 and col["u2[dV2/dt = 50 m/s^2]"].max() <= 1e-18
+    for name in ("fig6_frequency", "fig8_rate", "fig12_13_cross_axis"):
+        assert (tmp_path / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
