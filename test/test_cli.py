@@ -207,6 +207,7 @@ def test_response_figures_show_section_5_5(tmp_path, capsys):
     col = {name: data[:, i] for i, name in enumerate(header)}
     assert np.all(col["u2[dV1/dt = 50 m/s^2]"] == 0.0)
     assert np.all(col["u2[dV3/dt = 50 m/s^2]"] == 0.0)
-    assert col["u2[dV2/dt = 50 m/s^2]"].min() < 0.0 and col["u2[dV2/dt = 50 m/s^2]"].max() <= 1e-18
+    sense = col["u2[dV2/dt = 50 m/s^2]"]
+    assert sense.min() < 0.0 and sense.max() < 0.01 * abs(sense.min())   # mode 2 rings slightly above 0
     for name in ("fig6_frequency", "fig8_rate", "fig12_13_cross_axis"):
         assert (tmp_path / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
