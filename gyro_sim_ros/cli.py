@@ -56,24 +56,24 @@ def _drive_frequency(text: str) -> str | float:
     return value
 
 
-def _finite_float(text: str) -> float:
+def _number(text: str, cast: type, accept, requirement: str) -> float | int:
+    """Parse ``text`` with ``cast`` and check ``accept(value)``, as an argparse type."""
     try:
-        value = float(text)
+        value = cast(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not np.isfinite(value):
-        raise argparse.ArgumentTypeError(f"must be finite: {text!r}")
+        raise argparse.ArgumentTypeError(f"not {cast.__name__ == 'int' and 'an integer' or 'a number'}: "
+                                         f"{text!r}") from None
+    if not accept(value):
+        raise argparse.ArgumentTypeError(f"must be {requirement}: {text!r}")
     return value
+
+
+def _finite_float(text: str) -> float:
+    return _number(text, float, np.isfinite, "finite")
 
 
 def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1: {text!r}")
-    return value
+    return _number(text, int, lambda v: v >= 1, ">= 1")
 
 
 def _add_preset(parser: argparse.ArgumentParser) -> None:

@@ -28,6 +28,19 @@ def _pyplot():
     return plt
 
 
+def _finish(plt, fig, ax, xlabel: str, ylabel: str, title: str, path: Path) -> Path:
+    """Label, grid, legend and save one single-axes figure."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
 def figures_3_4(params: BeamParameters, out_dir: Path, omega1_max: float = 100.0,
                 points: int = 201) -> list[Path]:
     """Figs. 3 and 4 for ``params`` (the paper uses Table 1): CSV + two PNGs; returns paths."""
@@ -37,34 +50,20 @@ def figures_3_4(params: BeamParameters, out_dir: Path, omega1_max: float = 100.0
     write_csv(csv_path, table)
     plt = _pyplot()
     w1 = table["omega1"]
+    xlabel = r"base rotation rate $\omega_1$ [rad/s]"
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
-    for key, style, label in (("beam", "-", "beam, Eq. (11)"), ("rotor", "--", "rigid rotor, Eq. (13)"),
-                              ("complete", ":", "beam with centrifugal term")):
-        ax.plot(w1, table[f"{key}_lower"], style, color="C0" if key == "beam" else
-                ("C1" if key == "rotor" else "C2"), label=label)
-        ax.plot(w1, table[f"{key}_upper"], style, color="C0" if key == "beam" else
-                ("C1" if key == "rotor" else "C2"))
-    ax.set_xlabel(r"base rotation rate $\omega_1$ [rad/s]")
-    ax.set_ylabel(r"fundamental frequency $\omega$ [rad/s]")
-    ax.set_title("Fig. 3: fundamental frequencies vs base rotation")
-    ax.grid(True, alpha=0.3)
-    ax.legend()
-    fig3 = out_dir / "fig3_frequencies.png"
-    fig.tight_layout()
-    fig.savefig(fig3, dpi=120)
-    plt.close(fig)
+    for key, style, color, label in (("beam", "-", "C0", "beam, Eq. (11)"),
+                                     ("rotor", "--", "C1", "rigid rotor, Eq. (13)"),
+                                     ("complete", ":", "C2", "beam with centrifugal term")):
+        ax.plot(w1, table[f"{key}_lower"], style, color=color, label=label)
+        ax.plot(w1, table[f"{key}_upper"], style, color=color)
+    fig3 = _finish(plt, fig, ax, xlabel, r"fundamental frequency $\omega$ [rad/s]",
+                   "Fig. 3: fundamental frequencies vs base rotation", out_dir / "fig3_frequencies.png")
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     ax.plot(w1, table["difference_lower"], label="lower branch")
     ax.plot(w1, table["difference_upper"], "--", label="upper branch")
-    ax.set_xlabel(r"base rotation rate $\omega_1$ [rad/s]")
-    ax.set_ylabel(r"beam $-$ rotor frequency [rad/s]")
-    ax.set_title("Fig. 4: difference between the beam and rotor models")
-    ax.grid(True, alpha=0.3)
-    ax.legend()
-    fig4 = out_dir / "fig4_difference.png"
-    fig.tight_layout()
-    fig.savefig(fig4, dpi=120)
-    plt.close(fig)
+    fig4 = _finish(plt, fig, ax, xlabel, r"beam $-$ rotor frequency [rad/s]",
+                   "Fig. 4: difference between the beam and rotor models", out_dir / "fig4_difference.png")
     return [csv_path, fig3, fig4]
 
 
