@@ -1,7 +1,7 @@
 # gyro_sim_ros: bootstrap, test and run from a clean clone with nothing but Python 3.11.
 #
 #   make test   - bootstrap .venv (first time ~1 min), reinstall the package, run pytest
-#   make run    - bootstrap .venv, reinstall the package, run the demo
+#   make run    - bootstrap .venv, reinstall the package, run gyro_node on a built-in scenario
 #
 PYTHON ?= python3
 VENV   := .venv
@@ -43,8 +43,11 @@ install: $(STAMP)
 test: install
 	PATH="$(abspath $(VENV))/bin:$$PATH" $(VPY) -m pytest -q test
 
+# gyro_node fed by the built-in scenario publisher (own ROS_DOMAIN_ID, localhost
+# discovery), printing true vs emulated rate; Ctrl-C ends both. RUN_ARGS passes
+# options to gyro-run (e.g. RUN_ARGS='--input-type imu --duration 20').
 run: install
-	$(VENV)/bin/gyro-sim demo
+	$(VENV)/bin/gyro-run $(RUN_ARGS)
 
 bench: install
 	@set -e; found=0; \

@@ -25,9 +25,14 @@ setup(
             # `gyro-sim` for the shell, `gyro_sim` for `ros2 run gyro_sim_ros gyro_sim`.
             'gyro-sim = gyro_sim_ros.cli:main',
             'gyro_sim = gyro_sim_ros.cli:main',
-            # The ROS node issue adds here:
-            #   'gyro-node = gyro_sim_ros.node:main',
-            #   'gyro_node = gyro_sim_ros.node:main',
+            # The ROS node (`ros2 run gyro_sim_ros gyro_node`), its built-in motion
+            # source and the `make run` job (node + source + live status line).
+            'gyro-node = gyro_sim_ros.ros.node:main',
+            'gyro_node = gyro_sim_ros.ros.node:main',
+            'gyro-scenario-publisher = gyro_sim_ros.ros.scenario_publisher:main',
+            'scenario_publisher = gyro_sim_ros.ros.scenario_publisher:main',
+            'gyro-run = gyro_sim_ros.ros.launch_run:main',
+            'gyro_run = gyro_sim_ros.ros.launch_run:main',
         ],
     },
 )

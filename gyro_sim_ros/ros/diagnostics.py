@@ -52,7 +52,8 @@ class NodeHealth:
     gaps: int = 0
     clipped_derivatives: int = 0
     resets: int = 0
-    restarts_after_gap: int = 0
+    slips: int = 0
+    skipped_s: float = 0.0
     conversion_errors: int = 0
     # output
     published: int = 0
@@ -123,7 +124,8 @@ def input_status(h: NodeHealth) -> DiagnosticStatus:
     values += [(f"rejected.{k}", v) for k, v in sorted(h.rejected_by_reason.items())]
     values += [("conversion_errors", h.conversion_errors), ("gaps", h.gaps),
                ("clipped_derivatives", h.clipped_derivatives),
-               ("resets_time_jump", h.resets), ("restarts_after_gap", h.restarts_after_gap)]
+               ("resets_time_jump", h.resets), ("slips", h.slips),
+               ("skipped_s", float(h.skipped_s))]
     return _status(h, "input", level, msg, values)
 
 

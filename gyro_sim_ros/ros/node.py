@@ -15,10 +15,16 @@ Stamps come from the message headers (Twist: node clock at arrival), so with
 ``use_sim_time`` they follow /clock like the node clock.
 
 Resets. A stamp more than ``time_jump_reset_s`` before the last accepted one
-(bag loop, simulator reset) resets the estimator and drops the triad; a gap
-longer than ``max_hold_s`` restarts the triad at the new stamp instead of
-holding the last motion across the gap. The next accepted sample builds a new
-triad (same calibration, no re-calibration) and a new origin.
+(bag loop, simulator reset) resets the estimator and drops the triad; the next
+accepted sample builds a new triad (same calibration, no re-calibration; the
+drive starts from rest and re-locks, ~0.1 s) and a new origin.
+
+Skips. A model-time step longer than ``max_step_s`` (an input pause, or the
+node falling behind real time because the physics costs more than the input
+period) is not integrated: the origin moves forward so that model time
+advances by one mean input period only. The triad keeps its state, latency
+stays bounded, the output has a gap; /diagnostics counts ``slips`` and
+``skipped_s``. Output stamps stay exact ROS times of the inputs.
 """
 
 from __future__ import annotations
@@ -29,8 +35,10 @@ import inspect
 import math
 import os
 import pickle
+import signal
 import sys
 import time
+import warnings
 from types import SimpleNamespace
 from typing import Any
 
@@ -81,7 +89,8 @@ def default_sensor_api():
     """The real sensor layer: a namespace with SensorConfig, GyroTriad, calibrate."""
     from gyro_sim_ros import sensor
     return SimpleNamespace(SensorConfig=sensor.SensorConfig, GyroTriad=sensor.GyroTriad,
-                           calibrate=getattr(sensor, "calibrate", None))
+                           calibrate=getattr(sensor, "calibrate", None),
+                           LargeDeflectionWarning=getattr(sensor, "LargeDeflectionWarning", None))
 
 
 def _call_calibrate(calibrate, config, seed):
@@ -102,6 +111,9 @@ class GyroNode(Node):
                  **node_kwargs) -> None:
         super().__init__(node_name, **node_kwargs)
         self._api = sensor_api if sensor_api is not None else default_sensor_api()
+        warning = getattr(self._api, "LargeDeflectionWarning", None)
+        if warning is not None:     # reported through /diagnostics and throttled logs
+            warnings.filterwarnings("ignore", category=warning)
         self._declaring = True
         self._param_rejections = 0
         self._last_param_rejection = ""
@@ -112,6 +124,7 @@ class GyroNode(Node):
         self._declaring = False
         self._read_static()
         self._read_dynamic()
+        self.add_pre_set_parameters_callback(self._pre_set_parameters)
         self.add_post_set_parameters_callback(self._on_parameters_set)
 
         self.calibration = self._load_calibration()
@@ -122,7 +135,7 @@ class GyroNode(Node):
         self._origin_ns: int | None = None
         self._last_accepted_ns: int | None = None
         self._last_model_t: float | None = None
-        self._held_force = np.zeros(3)
+        self._held_motion = None
         self._next_aux_ns = 0
         self._next_disp_t = -math.inf
         self._capture_end_t: float | None = None
@@ -131,7 +144,8 @@ class GyroNode(Node):
         self._received = 0
         self._conversion_errors = 0
         self._resets = 0
-        self._restarts = 0
+        self._slips = 0
+        self._skipped_ns = 0
         self._published = 0
         self._published_period = 0
         self._accepted_period = 0
@@ -170,7 +184,7 @@ class GyroNode(Node):
         msg_type, _ = _INPUTS[self._input_type]
         self.sub = self.create_subscription(msg_type, "base_motion", self._on_input,
                                             qos_profile_sensor_data)
-        self._diag_timer = self.create_timer(self._diag_period, self._publish_diagnostics,
+        self._diag_timer = self.create_timer(self._diag_period, self._on_diag_timer,
                                              clock=self._steady)
         self.get_logger().info(
             f"gyro_node ready: input {self._input_type} on "
@@ -184,8 +198,10 @@ class GyroNode(Node):
         preset = self.get_parameter("preset").value
         base = self._api.SensorConfig.preset(preset) if preset else self._api.SensorConfig()
         flat = P.flatten_config(base)
+        optional = P.optional_names(base)
         for name, value in flat.items():
-            self.declare_parameter(name, value, P.sensor_descriptor(base, name))
+            self.declare_parameter(name, value,
+                                   P.sensor_descriptor(base, name, name in optional))
         values = {name: self.get_parameter(name).value for name in flat}
         try:
             return P.apply_overrides(base, values)
@@ -225,7 +241,7 @@ class GyroNode(Node):
         self._raw_capture = bool(self._p("raw_capture"))
         self._raw_capture_max_s = float(self._p("raw_capture_max_s"))
         self._stale_timeout_s = float(self._p("stale_timeout_s"))
-        self._max_hold_s = float(self._p("max_hold_s"))
+        self._max_step_s = float(self._p("max_step_s"))
         self._jump_ns = int(round(float(self._p("time_jump_reset_s")) * 1e9))
         self._diag_period = float(self._p("diagnostics_period_s"))
         self._rt_ratio = float(self._p("realtime_warn_ratio"))
@@ -240,17 +256,21 @@ class GyroNode(Node):
     def _rate_to_period_s(rate_hz: float) -> float | None:
         return None if rate_hz <= 0.0 else 1.0 / rate_hz
 
-    def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
+    def _rejection_reason(self, params: list[Parameter]) -> str | None:
         reasons = []
         changes = {p.name: p.value for p in params}
         for p in params:
+            if not self._declaring and self.has_parameter(p.name) and \
+                    self.describe_parameter(p.name).read_only:
+                reasons.append(f"{p.name} is read-only (restart the node to change it)")
+                continue
             if p.name.startswith(P.SENSOR_PREFIX):
                 continue   # read-only after declaration; combination checked as a whole
             if p.name == "preset":
                 try:
                     self._api.SensorConfig.preset(p.value)
                 except Exception as exc:
-                    reasons.append(f"preset {p.value!r} is unknown: {exc}")
+                    reasons.append(f"preset {p.value!r} is unknown: {exc!r}")
                 continue
             reason = P.validate(p.name, p.value)
             if reason:
@@ -260,11 +280,21 @@ class GyroNode(Node):
                 self._limits_from(changes)
             except (GyroSimError, ValueError) as exc:
                 reasons.append(str(exc))
-        if reasons:
-            reason = "; ".join(reasons)
+        return "; ".join(reasons) if reasons else None
+
+    def _pre_set_parameters(self, params: list[Parameter]) -> list[Parameter]:
+        """Counts and logs every rejection, also those rclpy makes itself (ranges,
+        read-only) before the on-set callback runs."""
+        reason = self._rejection_reason(params)
+        if reason:
             self._param_rejections += 1
             self._last_param_rejection = reason
             self.get_logger().warn(f"parameter change rejected: {reason}")
+        return params
+
+    def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
+        reason = self._rejection_reason(params)
+        if reason:
             return SetParametersResult(successful=False, reason=reason)
         return SetParametersResult(successful=True)
 
@@ -277,7 +307,7 @@ class GyroNode(Node):
         if self._diag_period != old_diag:
             self._diag_timer.cancel()
             self.destroy_timer(self._diag_timer)
-            self._diag_timer = self.create_timer(self._diag_period, self._publish_diagnostics,
+            self._diag_timer = self.create_timer(self._diag_period, self._on_diag_timer,
                                                  clock=self._steady)
 
     # ------------------------------------------------------------------ #
@@ -288,7 +318,9 @@ class GyroNode(Node):
         if calibrate is None:
             return None
         path = self._p("calibration_cache")
-        key = hashlib.sha256(repr((self.config, self._seed)).encode()).hexdigest()
+        key_of = getattr(self.config, "calibration_key", None)
+        key = hashlib.sha256(repr(key_of() if callable(key_of) else self.config)
+                             .encode()).hexdigest()
         if path and os.path.isfile(path):
             try:
                 with open(path, "rb") as fh:
@@ -312,17 +344,34 @@ class GyroNode(Node):
         return calibration
 
     def _make_triad(self, start_time_s: float):
+        """A triad powered on at ``start_time_s``; the pre-built spare if it fits.
+
+        The first sample after start-up or a reset is always at model time
+        MODEL_T0 (1 s), so a triad for it is built in advance (construction takes
+        ~0.2 s, which would otherwise drop that much input)."""
+        spare, self._spare = getattr(self, "_spare", None), None
+        if spare is not None and start_time_s == MODEL_T0_NS / 1e9:
+            return spare
         return self._api.GyroTriad(self.config, seed=self._seed, start_time_s=start_time_s,
                                    calibration=self.calibration)
 
+    def _ensure_spare(self) -> None:
+        if getattr(self, "_spare", None) is None:
+            self._spare = self._api.GyroTriad(self.config, seed=self._seed,
+                                              start_time_s=MODEL_T0_NS / 1e9,
+                                              calibration=self.calibration)
+
     def _new_triad_probe(self) -> None:
-        """Build a triad once at start-up for its static properties (rate, noise)."""
-        probe = self._make_triad(float(MODEL_T0_NS) / 1e9)
+        """Build the spare triad at start-up; it also gives the static properties."""
+        self._ensure_spare()
+        probe = self._spare
         self.output_rate_hz = float(probe.output_rate_hz)
         variance = np.asarray(probe.rate_variance_rad2_s2, dtype=float).reshape(3)
         if not np.all(np.isfinite(variance)) or np.any(variance < 0):
             raise ParameterError(f"triad rate variance is not finite/non-negative: {variance}")
         self.rate_covariance = np.diag(variance)
+        self._rate_cov9 = np.ascontiguousarray(self.rate_covariance.reshape(9), dtype=np.float64)
+        self._orientation_cov = np.array([-1.0] + [0.0] * 8)
         self._odr_half_ns = int(round(0.5e9 / self.output_rate_hz))
 
     # ------------------------------------------------------------------ #
@@ -347,6 +396,10 @@ class GyroNode(Node):
         self._proc_sum += elapsed
         self._proc_n += 1
         self._proc_max = max(self._proc_max, elapsed)
+        # Under overload the executor may starve the diagnostics timer: publish from
+        # here too once a period is due (the timer covers the no-input case).
+        if self._steady.now().nanoseconds - self._last_diag_ns >= self._diag_period * 1e9:
+            self._publish_diagnostics()
 
     def _model_time(self, ns: int) -> float:
         if ns <= 0:
@@ -363,39 +416,53 @@ class GyroNode(Node):
         self._resets += 1
         self.estimator.reset()
         self.triad = None
+        self._held_motion = None
         self._last_accepted_ns = None
         self._last_model_t = None
 
     def _process(self, raw, ns: int) -> None:
         model_t = self._model_time(ns)
+        slip_ns = 0
+        if self._last_model_t is not None and model_t - self._last_model_t > self._max_step_s:
+            # Input pause or overload: skip model time, keep one input period of it.
+            step = self._period_ema if 0.0 < self._period_ema <= self._max_step_s else \
+                1.0 / self.output_rate_hz
+            slip_ns = int(round((model_t - self._last_model_t - step) * 1e9))
+            model_t = (ns - (self._origin_ns + slip_ns)) / 1e9
+            self.estimator.reset()          # no derivative across the skipped span
         result = self.estimator.push(dataclasses.replace(raw, stamp_s=model_t))
         if isinstance(result, Rejection):
             self._rejected_period += 1
             self.get_logger().warn(
                 f"input rejected ({result.reason.value}): {result.detail}",
                 throttle_duration_sec=_THROTTLE_S)
+            if slip_ns and self._last_model_t is not None:
+                # state was reset for nothing: make the next sample start afresh too
+                self.estimator.last_stamp_s = None
             return
+        if slip_ns:
+            self._origin_ns += slip_ns
+            self._slips += 1
+            self._skipped_ns += slip_ns
+            self.get_logger().warn(
+                f"skipped {slip_ns / 1e9:.3f} s of model time (input gap or the node "
+                f"falling behind real time; max_step_s {self._max_step_s:g} s)",
+                throttle_duration_sec=_THROTTLE_S)
         self._accepted_period += 1
         if self._last_model_t is not None:
             dt = model_t - self._last_model_t
             self._period_ema = dt if self._period_ema == 0.0 else \
                 self._period_ema + 0.01 * (dt - self._period_ema)
-            if dt > self._max_hold_s and self.triad is not None:
-                self._restarts += 1
-                self.get_logger().warn(
-                    f"input gap of {dt:.3f} s > max_hold_s: restarting the triad",
-                    throttle_duration_sec=_THROTTLE_S)
-                self.triad = None
         motion = result.motion
         if self.triad is None:
             self.triad = self._make_triad(model_t)
             self._next_disp_t = -math.inf
-        held_force = self._held_force
+        held_motion = self._held_motion
         readings = self.triad.update(model_t, motion)
-        self._held_force = np.asarray(motion.specific_force, dtype=float)
+        self._held_motion = motion
         self._last_accepted_ns = ns
         self._last_model_t = model_t
-        self._publish_readings(readings, held_force)
+        self._publish_readings(readings, held_motion)
         self._publish_raw(model_t)
 
     # ------------------------------------------------------------------ #
@@ -411,25 +478,41 @@ class GyroNode(Node):
         m.vector.x, m.vector.y, m.vector.z = (float(v[0]), float(v[1]), float(v[2]))
         return m
 
-    def _publish_readings(self, readings, held_force: np.ndarray) -> None:
+    def _imu_fast(self, stamp, rate: np.ndarray) -> Imu:
+        """The Imu that ``imu_message`` builds for an unreported linear acceleration
+        (REP 145), without its per-call validation (the reading is checked finite)."""
+        m = Imu()
+        m.header.stamp = stamp
+        m.header.frame_id = self._frame_id
+        m.orientation.w = 0.0                     # unknown orientation: all zero, cov[0] = -1
+        m.orientation_covariance = self._orientation_cov
+        m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z = \
+            float(rate[0]), float(rate[1]), float(rate[2])
+        m.angular_velocity_covariance = self._rate_cov9
+        m.linear_acceleration_covariance = self._orientation_cov    # [-1, 0, ...]
+        return m
+
+    def _publish_readings(self, readings, held_motion) -> None:
+        if not readings:
+            return
+        last = readings[-1]
+        self._last_drive_ready = [bool(x) for x in np.asarray(last.drive_ready).reshape(3)]
+        self._last_drive_amp = [float(x) for x in np.asarray(last.drive_amplitude_m).reshape(3)]
         for r in readings:
             rate = np.asarray(r.rate_rad_s, dtype=float)
-            if np.any(np.asarray(r.saturated)):
+            if r.saturated.any():
                 self._saturated += 1
                 self._saturated_period += 1
                 self.get_logger().warn("sense channel saturated",
                                        throttle_duration_sec=_THROTTLE_S)
-            if np.any(np.asarray(r.large_deflection)):
+            if r.large_deflection.any():
                 self._large += 1
                 self._large_period += 1
                 self.get_logger().warn("large beam deflection: outside the linear model",
                                        throttle_duration_sec=_THROTTLE_S)
-            ready = [bool(x) for x in np.asarray(r.drive_ready).reshape(3)]
-            self._last_drive_ready = ready
-            self._last_drive_amp = [float(x) for x in np.asarray(r.drive_amplitude_m).reshape(3)]
-            vectors = (rate, r.in_phase, r.quadrature, r.true_rate_rad_s,
-                       r.drive_amplitude_m, r.sense_amplitude_m)
-            if not all(np.all(np.isfinite(np.asarray(v, dtype=float))) for v in vectors):
+            if not np.isfinite(np.concatenate((rate, r.in_phase, r.quadrature, r.true_rate_rad_s,
+                                               r.drive_amplitude_m,
+                                               r.sense_amplitude_m))).all():
                 self._non_finite += 1
                 self.get_logger().error("non-finite reading dropped",
                                         throttle_duration_sec=_THROTTLE_S)
@@ -438,16 +521,18 @@ class GyroNode(Node):
             if ns < 0:
                 continue
             stamp = nanoseconds_to_stamp(ns)
-            if all(ready) or self._publish_unlocked:
+            if r.drive_ready.all() or self._publish_unlocked:
                 if self._lin_acc == "passthrough":
-                    force = held_force
+                    force = (np.zeros(3) if held_motion is None
+                             else np.asarray(held_motion.specific_force, dtype=float))
                     if self._accel_std > 0.0:
                         force = force + self._rng.normal(0.0, self._accel_std, 3)
                     acc_cov = np.eye(3) * self._accel_std ** 2
+                    msg = imu_message(stamp, self._frame_id, rate, self.rate_covariance,
+                                      force, acc_cov)
                 else:
-                    force, acc_cov = None, None
-                self.pub_imu.publish(imu_message(stamp, self._frame_id, rate,
-                                                 self.rate_covariance, force, acc_cov))
+                    msg = self._imu_fast(stamp, rate)
+                self.pub_imu.publish(msg)
                 self._published += 1
                 self._published_period += 1
             else:
@@ -544,7 +629,8 @@ class GyroNode(Node):
             input_rate_hz=self._accepted_period / elapsed,
             stale=since is None or since > self._stale_timeout_s, seconds_since_input=since,
             gaps=est.gap_count, clipped_derivatives=est.saturated, resets=self._resets,
-            restarts_after_gap=self._restarts, conversion_errors=self._conversion_errors,
+            slips=self._slips, skipped_s=self._skipped_ns / 1e9,
+            conversion_errors=self._conversion_errors,
             published=self._published, output_rate_hz=self._published_period / elapsed,
             output_data_rate_hz=self.output_rate_hz,
             saturated_readings=self._saturated, saturated_last_period=self._saturated_period,
@@ -561,7 +647,13 @@ class GyroNode(Node):
         self._proc_sum, self._proc_n, self._proc_max = 0.0, 0, 0.0
         return h
 
+    def _on_diag_timer(self) -> None:
+        if self._steady.now().nanoseconds - self._last_diag_ns >= 0.5 * self._diag_period * 1e9:
+            self._publish_diagnostics()
+
     def _publish_diagnostics(self) -> None:
+        if self.triad is None:
+            self._ensure_spare()           # after a reset: off the input path
         try:
             h = self.health()
             self.pub_diag.publish(diagnostic_array(h, self.get_clock().now().to_msg()))
@@ -573,24 +665,85 @@ class GyroNode(Node):
 
 
 def make_executor():
-    """EventsExecutor (steadier at 1 kHz) if this rclpy has it, else single-threaded."""
+    """EventsExecutor (less overhead per callback at 1 kHz) if this rclpy has it, else
+    single-threaded. ``GYRO_EXECUTOR=single`` forces the SingleThreadedExecutor."""
+    if os.environ.get("GYRO_EXECUTOR", "events") != "single":
+        try:
+            from rclpy.experimental import EventsExecutor
+            return EventsExecutor()
+        except Exception:  # pragma: no cover - older rclpy
+            pass
+    from rclpy.executors import SingleThreadedExecutor
+    return SingleThreadedExecutor()
+
+
+class StopFlag:
+    """SIGINT / SIGTERM set a flag that the spin loop checks between callbacks.
+
+    rclpy's default handling raises KeyboardInterrupt wherever the main thread
+    is, i.e. usually in the middle of a physics step inside a callback (the
+    executor then logs it as a callback failure). With the flag a callback always
+    completes and the node then stops cleanly."""
+
+    def __init__(self) -> None:
+        self.stopped = False
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, self._handler)
+
+    def _handler(self, signum, frame) -> None:
+        if self.stopped:            # second Ctrl-C: give up waiting
+            raise KeyboardInterrupt
+        self.stopped = True
+
+    def __call__(self) -> bool:
+        return self.stopped
+
+
+def spin(executor, until=None) -> None:
+    """Spin until shutdown (or ``until()`` is true) with ``spin_once`` calls.
+
+    Not ``executor.spin()``: in the rclpy 7.1.x wheels EventsExecutor.spin()
+    busy-loops without running timers and without reacting to SIGINT/SIGTERM;
+    spin_once() works (and raises ExternalShutdownException on an external
+    shutdown).
+    """
+    while rclpy.ok(context=executor.context) and not (until is not None and until()):
+        executor.spin_once(timeout_sec=0.1)
+
+
+def default_params_file() -> str | None:
+    """The installed share/gyro_sim_ros/config/gyro_params.yaml, if found."""
     try:
-        from rclpy.experimental import EventsExecutor
-        return EventsExecutor()
-    except Exception:  # pragma: no cover - older rclpy
-        from rclpy.executors import SingleThreadedExecutor
-        return SingleThreadedExecutor()
+        from ament_index_python.packages import get_package_share_directory
+        path = os.path.join(get_package_share_directory("gyro_sim_ros"), "config",
+                            "gyro_params.yaml")
+        return path if os.path.isfile(path) else None
+    except Exception:
+        return None
+
+
+def with_default_params(args: list[str]) -> list[str]:
+    """``args`` with the package's parameter file loaded first unless one is given
+    (later ``--params-file`` / ``-p`` arguments override it)."""
+    if "--params-file" in args:
+        return list(args)
+    path = default_params_file()
+    if path is None:
+        return list(args)
+    return [args[0], "--ros-args", "--params-file", path, "--"] + list(args[1:])
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
+    args = with_default_params(sys.argv if args is None else list(args))
+    rclpy.init(args=args, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    stop = StopFlag()
     node = None
     status = 0
     try:
         node = GyroNode()
         executor = make_executor()
         executor.add_node(node)
-        executor.spin()
+        spin(executor, until=stop)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (GyroSimError, InvalidParameterValueException, InvalidParameterTypeException,

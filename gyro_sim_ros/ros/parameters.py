@@ -27,18 +27,17 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import inspect
 import math
 from dataclasses import dataclass
 from typing import Any, Callable
 
 import numpy as np
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                ParameterType)
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 
 INPUT_TYPES = ("twist_stamped", "twist", "imu", "odometry")
 LINEAR_ACCELERATION_MODES = ("unreported", "passthrough")
 SENSOR_PREFIX = "sensor."
-_BIG = 1.0e9
 
 
 @dataclass(frozen=True)
@@ -146,9 +145,11 @@ NODE_PARAMETERS: tuple[Spec, ...] = (
     Spec("stale_timeout_s", 0.5,
          "Diagnostics report the input stale after this long without an accepted "
          "sample (node clock) [s].", dynamic=True, min=1e-3, max=3600.0),
-    Spec("max_hold_s", 1.0,
-         "An input gap longer than this restarts the triad at the new stamp instead "
-         "of holding the last motion across it [s].", dynamic=True, min=1e-3, max=3600.0),
+    Spec("max_step_s", 0.05,
+         "Largest model-time step of one input. A longer step (an input pause, or the node "
+         "falling behind real time) is skipped: model time advances by one input period "
+         "only, the triad keeps its state (no re-lock), the output has a gap; counted in "
+         "/diagnostics as skipped_s [s].", dynamic=True, min=1e-4, max=3600.0),
     Spec("time_jump_reset_s", 1.0,
          "A stamp this far before the last accepted one (bag loop, simulator reset) "
          "resets the estimator and the triad; smaller steps back are rejected as "
@@ -227,6 +228,8 @@ def _to_param_value(value: Any) -> Any:
         return value
     if isinstance(value, (tuple, list, np.ndarray)):
         items = list(np.asarray(value).reshape(-1)) if isinstance(value, np.ndarray) else list(value)
+        if items and all(isinstance(c, (tuple, list)) for c in items):
+            items = [c for row in items for c in row]     # (3, 3) tuples -> 9 values, row-major
         if items and all(isinstance(c, (bool, np.bool_)) for c in items):
             return [bool(c) for c in items]
         if items and all(isinstance(c, (int, float, np.integer, np.floating))
@@ -237,8 +240,16 @@ def _to_param_value(value: Any) -> Any:
     return None
 
 
+def _optional(field) -> bool:
+    return "None" in str(field.type) or "Optional" in str(field.type)
+
+
 def flatten_config(config: Any, prefix: str = SENSOR_PREFIX) -> dict[str, Any]:
-    """``{'sensor.<group>.<field>': value}`` for every mappable leaf of a dataclass tree."""
+    """``{'sensor.<group>.<field>': value}`` for every mappable leaf of a dataclass tree.
+
+    Nested (3, 3) tuples become 9 values (row-major). An optional field whose
+    value is None maps to None (declared without a type: give it a value in the
+    parameter file to set it)."""
     out: dict[str, Any] = {}
     for field in dataclasses.fields(config):
         if field.name.startswith("_"):
@@ -248,24 +259,77 @@ def flatten_config(config: Any, prefix: str = SENSOR_PREFIX) -> dict[str, Any]:
         if dataclasses.is_dataclass(value) and not isinstance(value, type):
             out.update(flatten_config(value, name + "."))
             continue
+        if value is None:
+            if _optional(field):
+                out[name] = None
+            continue
         converted = _to_param_value(value)
         if converted is not None:
             out[name] = converted
     return out
 
 
+def optional_names(config: Any, prefix: str = SENSOR_PREFIX) -> set[str]:
+    """The flat names of the optional (``X | None``) leaves: declared with dynamic typing."""
+    out: set[str] = set()
+    for field in dataclasses.fields(config):
+        value = getattr(config, field.name)
+        name = prefix + field.name
+        if dataclasses.is_dataclass(value) and not isinstance(value, type):
+            out |= optional_names(value, name + ".")
+        elif _optional(field):
+            out.add(name)
+    return out
+
+
+def docstring_attributes(cls: type) -> dict[str, str]:
+    """``{name: text}`` from a numpy-style "Attributes" section of ``cls.__doc__``
+    (``a, b : type`` lines followed by indented text)."""
+    doc = inspect.getdoc(cls) or ""
+    out: dict[str, str] = {}
+    lines = doc.splitlines()
+    try:
+        start = next(i for i, line in enumerate(lines) if line.strip() == "Attributes") + 2
+    except StopIteration:
+        return out
+    names: list[str] = []
+    text: list[str] = []
+
+    def flush():
+        for n in names:
+            out[n] = " ".join(text).strip()
+
+    for line in lines[start:]:
+        if line and not line.startswith(" "):
+            if " : " in line:
+                flush()
+                names = [n.strip() for n in line.split(" : ", 1)[0].split(",")]
+                text = []
+            else:
+                break          # next section
+        elif line.strip() and names:
+            text.append(line.strip())
+    flush()
+    return out
+
+
 def field_description(config: Any, name: str) -> str:
-    """Description of a sensor.* parameter, from the dataclass field metadata if any."""
+    """Description of a sensor.* parameter: the field metadata, else the class's
+    "Attributes" docstring entry, with the dotted SensorConfig path."""
     path = name[len(SENSOR_PREFIX):].split(".")
     node = config
     field = None
+    owner = type(config)
     for part in path:
+        owner = type(node)
         field = next((f for f in dataclasses.fields(node) if f.name == part), None)
         if field is None:
             break
         node = getattr(node, part)
     meta = dict(field.metadata) if field is not None else {}
     text = meta.get("description") or meta.get("doc") or ""
+    if not text and field is not None:
+        text = docstring_attributes(owner).get(field.name, "")
     qual = "SensorConfig." + ".".join(path)
     unit = meta.get("unit")
     text = f"{qual}: {text}" if text else f"Device parameter {qual}"
@@ -286,6 +350,18 @@ def _convert_like(old: Any, new: Any) -> Any:
         return float(new)
     if isinstance(old, np.ndarray):
         return np.array(new, dtype=old.dtype).reshape(old.shape)
+    if old is None:
+        return new
+    if isinstance(old, tuple) and old and all(isinstance(r, (tuple, list)) for r in old):
+        flat = list(new)
+        widths = [len(r) for r in old]
+        if len(flat) != sum(widths):
+            raise ValueError(f"expected {sum(widths)} values (row-major), got {len(flat)}")
+        rows, i = [], 0
+        for w in widths:
+            rows.append(tuple(float(c) for c in flat[i:i + w]))
+            i += w
+        return tuple(rows)
     if isinstance(old, tuple):
         return tuple(_convert_like(o, n) for o, n in zip(old, new)) if len(old) == len(new) \
             else tuple(new)
@@ -319,6 +395,9 @@ def apply_overrides(config: Any, values: dict[str, Any], prefix: str = SENSOR_PR
     return dataclasses.replace(config, **changes)
 
 
-def sensor_descriptor(config: Any, name: str) -> ParameterDescriptor:
-    return ParameterDescriptor(name=name, read_only=True,
-                               description=field_description(config, name))
+def sensor_descriptor(config: Any, name: str, optional: bool = False) -> ParameterDescriptor:
+    text = field_description(config, name)
+    if optional:
+        text += " Optional: unset (None) unless given."
+    return ParameterDescriptor(name=name, read_only=True, dynamic_typing=optional,
+                               description=text)

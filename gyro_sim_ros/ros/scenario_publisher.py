@@ -41,7 +41,7 @@ from sensor_msgs.msg import Imu
 
 from gyro_sim_ros.input_motion import STANDARD_GRAVITY_M_S2
 from gyro_sim_ros.ros.conversions import nanoseconds_to_stamp
-from gyro_sim_ros.ros.node import make_executor
+from gyro_sim_ros.ros.node import StopFlag, make_executor, spin
 
 SCENARIOS = ("demo", "constant", "sequence")
 MESSAGE_TYPES = {"twist_stamped": TwistStamped, "twist": Twist, "imu": Imu,
@@ -196,14 +196,15 @@ def _set(vector, values) -> None:
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
+    rclpy.init(args=args, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    stop = StopFlag()
     node = None
     status = 0
     try:
         node = ScenarioPublisher()
         executor = make_executor()
         executor.add_node(node)
-        executor.spin_until_future_complete(node.done)
+        spin(executor, until=lambda: stop() or node.done.done())
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ValueError as exc:

@@ -1,0 +1,237 @@
+"""Benchmark of gyro_node across processes: 1 kHz input -> imu/data_raw, vs a relay baseline.
+
+Run: ``make bench`` (or ``AMENT_PREFIX_PATH=$PWD/.venv .venv/bin/python benchmarks/bench_node.py``).
+
+Set-up (per case, on a ROS_DOMAIN_ID of its own, localhost discovery):
+
+* source: ``scenario_publisher`` (a separate process) publishing TwistStamped at
+  1 kHz on base_motion, stamped with its clock (the wall clock);
+* system under test, a separate process: ``gyro_node`` (the real GyroTriad,
+  default preset) or, as the **baseline**, this file run with ``--relay``: a
+  node that turns each TwistStamped into an Imu with the same stamp (same
+  executor, QoS and transport, no physics);
+* this process subscribes to base_motion and imu/data_raw and measures, over
+  ``--seconds`` after a warm-up:
+
+  - achieved input rate (TwistStamped received here) and output rate;
+  - latency = receive time here (wall clock) - Imu header stamp. The stamp of an
+    output is the ODR instant of the reading, which the node can only compute
+    once an input with a stamp >= that instant has arrived, so the latency is
+    input transport + waiting in the node's queue + physics + output
+    transport (+ up to one ODR period when the input and ODR grids are not
+    aligned; with 1 kHz inputs from one start they are);
+  - CPU share of the system-under-test process: utime + stime from
+    /proc/<pid>/stat over the window, as a fraction of one core;
+  - dropped outputs: missing ODR instants in the received output stamp
+    sequence (plus, for the node, the model time it skipped when behind).
+
+Targets (issue 5): 1 kHz sustained, p99 latency <= 2 ms, <= 25 % of one core.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+VENV_BIN = REPO / ".venv" / "bin"
+
+
+def relay_main() -> int:
+    import rclpy
+    from geometry_msgs.msg import TwistStamped
+    from rclpy.qos import QoSProfile, qos_profile_sensor_data
+    from sensor_msgs.msg import Imu
+
+    from gyro_sim_ros.ros.node import StopFlag, make_executor, spin
+    rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    stop = StopFlag()
+    node = rclpy.create_node("relay")
+    pub = node.create_publisher(Imu, "imu/data_raw", QoSProfile(depth=50))
+
+    def cb(m):
+        out = Imu()
+        out.header.stamp = m.header.stamp
+        out.header.frame_id = "imu_link"
+        out.angular_velocity = m.twist.angular
+        out.orientation_covariance[0] = -1.0
+        out.linear_acceleration_covariance[0] = -1.0
+        pub.publish(out)
+    node.create_subscription(TwistStamped, "base_motion", cb, qos_profile_sensor_data)
+    ex = make_executor()
+    ex.add_node(node)
+    try:
+        spin(ex, until=stop)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+def cpu_seconds(pid: int) -> float:
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def run_case(name: str, sut_cmd: list[str], domain: int, seconds: float, warmup: float) -> dict:
+    import numpy as np
+    import rclpy
+    from geometry_msgs.msg import TwistStamped
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.qos import QoSProfile, qos_profile_sensor_data
+    from sensor_msgs.msg import Imu
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    env = dict(os.environ)
+    env["ROS_DOMAIN_ID"] = str(domain)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env["AMENT_PREFIX_PATH"] = str(REPO / ".venv")
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    logs = tempfile.mkdtemp(prefix=f"bench_{name}_")
+    procs = []
+
+    def start(tag, cmd):
+        out = open(os.path.join(logs, tag + ".log"), "w")
+        p = subprocess.Popen(cmd, env=env, stdout=out, stderr=subprocess.STDOUT,
+                             start_new_session=True)
+        procs.append(p)
+        return p
+
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    node = rclpy.create_node("bench", context=ctx)
+    try:
+        from rclpy.experimental import EventsExecutor
+        ex = EventsExecutor(context=ctx)
+    except ImportError:
+        ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    rec = {"in": [], "out": [], "diag": []}
+    window = {"on": False}
+
+    def on_in(m):
+        if window["on"]:
+            rec["in"].append(time.time_ns())
+
+    def on_out(m):
+        if window["on"]:
+            rec["out"].append((time.time_ns(), m.header.stamp.sec * 10**9 + m.header.stamp.nanosec))
+
+    node.create_subscription(TwistStamped, "base_motion", on_in, qos_profile_sensor_data)
+    node.create_subscription(Imu, "imu/data_raw", on_out, QoSProfile(depth=1000))
+    node.create_subscription(DiagnosticArray, "/diagnostics",
+                             lambda m: rec["diag"].append(m), 10)
+    try:
+        sut = start(name, sut_cmd)
+        deadline = time.monotonic() + 60
+        while node.count_subscribers("base_motion") < 2 and time.monotonic() < deadline:
+            ex.spin_once(timeout_sec=0.05)        # the SUT's subscription (and ours)
+            if sut.poll() is not None:
+                raise RuntimeError(f"{name} exited: see {logs}")
+        start("source", [str(VENV_BIN / "scenario_publisher"), "--ros-args",
+                         "-p", "scenario:=constant", "-p", "rate_hz:=1000.0"])
+        deadline = time.monotonic() + 60
+        got_output = False
+
+        def first_output(m):
+            nonlocal got_output
+            got_output = True
+        node.create_subscription(Imu, "imu/data_raw", first_output, QoSProfile(depth=10))
+        while not got_output and time.monotonic() < deadline:
+            ex.spin_once(timeout_sec=0.05)
+        end_warm = time.monotonic() + warmup
+        while time.monotonic() < end_warm:
+            ex.spin_once(timeout_sec=0.01)
+        cpu0, t0 = cpu_seconds(sut.pid), time.monotonic()
+        window["on"] = True
+        end = t0 + seconds
+        while time.monotonic() < end:
+            ex.spin_once(timeout_sec=0.01)
+        window["on"] = False
+        cpu1, t1 = cpu_seconds(sut.pid), time.monotonic()
+        # collect one more diagnostics message
+        n_diag = len(rec["diag"])
+        end_d = time.monotonic() + 3
+        while len(rec["diag"]) == n_diag and time.monotonic() < end_d and name == "gyro_node":
+            ex.spin_once(timeout_sec=0.05)
+    finally:
+        for p in reversed(procs):
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+        for p in reversed(procs):
+            try:
+                p.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+        node.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+    wall = t1 - t0
+    out = rec["out"]
+    lat = np.array([(r - s) / 1e6 for r, s in out]) if out else np.zeros(0)
+    stamps = np.array(sorted(s for _, s in out), dtype=np.int64)
+    gaps = np.diff(stamps) if stamps.size > 1 else np.zeros(0, dtype=np.int64)
+    dropped = int(np.sum(np.maximum(np.round(gaps / 1e6) - 1, 0))) if gaps.size else 0
+    result = {
+        "case": name, "window_s": round(wall, 2),
+        "input_rate_hz": round(len(rec["in"]) / wall, 1),
+        "output_rate_hz": round(len(out) / wall, 1),
+        "latency_ms_p50": round(float(np.percentile(lat, 50)), 3) if lat.size else None,
+        "latency_ms_p99": round(float(np.percentile(lat, 99)), 3) if lat.size else None,
+        "latency_ms_max": round(float(lat.max()), 3) if lat.size else None,
+        "cpu_share_one_core": round((cpu1 - cpu0) / wall, 3),
+        "dropped_outputs": dropped,
+    }
+    if rec["diag"]:
+        for s in rec["diag"][-1].status:
+            vals = {kv.key: kv.value for kv in s.values}
+            if s.name.endswith("timing"):
+                result["node_mean_processing_ms"] = float(vals["mean_processing_ms"])
+                result["node_processing_to_period"] = float(vals["processing_to_period_ratio"])
+            if s.name.endswith("input"):
+                result["node_input_rate_hz"] = float(vals["input_rate_hz"])
+                result["node_received"] = int(vals["received"])
+                result["node_skipped_s"] = float(vals["skipped_s"])
+    return result
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--relay", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--seconds", type=float, default=10.0)
+    ap.add_argument("--warmup", type=float, default=2.0)
+    ap.add_argument("--json", default="", help="also write the results here")
+    ap.add_argument("--node-param", action="append", default=[], metavar="NAME:=VALUE")
+    args = ap.parse_args(argv)
+    if args.relay:
+        return relay_main()
+    base = 1 + (os.getpid() * 7) % 90
+    cache = os.path.join(tempfile.gettempdir(), "gyro_bench_calibration.pkl")
+    node_cmd = [str(VENV_BIN / "gyro_node"), "--ros-args", "-p", f"calibration_cache:={cache}"]
+    for p in args.node_param:
+        node_cmd += ["-p", p]
+    relay_cmd = [sys.executable, str(Path(__file__).resolve()), "--relay"]
+    results = [run_case("relay_baseline", relay_cmd, base, args.seconds, args.warmup),
+               run_case("gyro_node", node_cmd, base + 1, args.seconds, args.warmup)]
+    for r in results:
+        print(json.dumps(r))
+    b, n = results
+    ratio = {k: (round(n[k] / b[k], 2) if b.get(k) else None)
+             for k in ("output_rate_hz", "latency_ms_p50", "latency_ms_p99", "cpu_share_one_core")}
+    print("gyro_node / relay baseline:", json.dumps(ratio))
+    ok = (n["output_rate_hz"] >= 990 and (n["latency_ms_p99"] or 1e9) <= 2.0
+          and n["cpu_share_one_core"] <= 0.25)
+    print("targets (1 kHz, p99 <= 2 ms, <= 25 % core):", "met" if ok else "NOT met")
+    if args.json:
+        Path(args.json).write_text(json.dumps({"results": results, "ratio": ratio}, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
