@@ -271,3 +271,33 @@ def test_raw_sample_grid_is_global_and_half_open():
     joined = np.concatenate([first, second])
     assert_allclose(np.diff(joined), spacing, rtol=1e-9)
     assert first[0] == 0.0 and first[-1] < 1e-3 <= second[0]
+
+
+@pytest.mark.parametrize("beam", ["mode_split", "symmetric"])
+def test_closed_form_path_matches_forced_eig_path_over_a_random_walk(beam):
+    """Streaming at 1 kHz with the rates changing every step (every step a cache miss),
+    omega1 crossing zero: the closed-form eigen-solution against the batched LAPACK one."""
+    params = TABLE3.replace(i33_m4=TABLE3.i22_m4 * 1.06) if beam == "mode_split" else TABLE3
+    model = BeamModel.build(params, 2, damping=ModalDamping.uniform(1000.0))
+    rng = np.random.default_rng(21)
+    steps = 400
+    rates = np.cumsum(rng.normal(scale=0.05, size=(steps, 3, 3)), axis=0)
+    rates[:, :, 0] += np.linspace(-1.0, 1.0, steps)[:, None]              # omega1 crosses zero
+    accel = rng.normal(scale=5.0, size=(steps, 3, 3))
+    force = rng.normal(size=(steps, 3, 3)) + [0.0, 9.8, 0.0]
+    offsets = np.linspace(0.0, 1e-3, 84, endpoint=False)
+    amplitude = np.tile([1e-11, 1e-10], (3, 1))
+
+    def run(fast):
+        bank = BeamBank(model, 3)
+        bank.cache.fast = fast
+        out = [bank.step(1e-3, StepInputs(rates[k], accel[k], force[k]),
+                         BankDrive(amplitude, np.full(3, OMEGA0), np.full(3, np.fmod(OMEGA0 * k * 1e-3, 2 * np.pi))),
+                         offsets) for k in range(steps)]
+        return np.array(out), bank
+
+    fast, fast_bank = run(True)
+    slow, slow_bank = run(False)
+    assert fast_bank.cache.closed_form == steps and slow_bank.cache.closed_form == 0
+    assert np.abs(fast - slow).max() <= 1e-10 * np.abs(slow).max()
+    assert_allclose(fast_bank.states, slow_bank.states, rtol=0, atol=1e-10 * np.abs(slow_bank.states).max())

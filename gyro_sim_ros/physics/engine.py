@@ -129,6 +129,7 @@ class FirstOrderForm:
         self.tip_output = output                 # (u2(L), u3(L)) = tip_output @ y
         self.mode_blocks = _mode_blocks(self.a_terms, n)
         self.undamped = not np.any(model.damping)
+        self.linear = _LinearMap(self)
 
     def conservative(self, angular_acceleration: np.ndarray) -> np.ndarray:
         """Per step: True where the step's system conserves energy (no damping, omega1' = 0)."""
@@ -154,6 +155,220 @@ class FirstOrderForm:
 
 
 _SPRING_TERMS = (3, 4)
+
+# Feature vector phi of a step (one row per beam), in which A, b and g are linear:
+# [1, w1, w2, w3, w1', w2', w3', w1^2, w2^2, w3^2, w2 w3, w1 w2, w1 w3, f_S2, f_S3, a2, a3, F2, F3]
+# (F: drive amplitudes). Springs f_D are not in phi: the closed form only runs without them.
+_N_FEATURES = 19
+_SQ_LEFT = np.array([0, 1, 2, 1, 0, 0])
+_SQ_RIGHT = np.array([0, 1, 2, 2, 1, 2])
+
+
+def _features(w: np.ndarray, dw: np.ndarray, tip: np.ndarray, specific: np.ndarray,
+              amplitude: np.ndarray) -> np.ndarray:
+    """phi (B, 19) of stacked step inputs (see ``_N_FEATURES``)."""
+    ones = np.ones((w.shape[0], 1))
+    return np.concatenate([ones, w, dw, w[:, _SQ_LEFT] * w[:, _SQ_RIGHT], tip, specific[:, 1:],
+                           amplitude], axis=1)
+
+
+class _LinearMap:
+    """phi @ matrix = [per-block quadratic-eigenproblem coefficients (if decoupled), b, g].
+
+    For mode block k (states q_k, p_k and their rates) A = [[0, I], [-K, -D]], i.e.
+    x'' + D x' + K x = 0 with 2 x 2 K, D. In units of the block frequency omega_k
+    (mu = lambda / omega_k, K~ = K / omega_k^2, D~ = D / omega_k) the eight numbers
+    kept per block are [dbar, kbar, d', kappa, D12, K12, D21, K21] with
+    dbar = (D11 + D22) / 2, kbar = (K11 + K22) / 2, d' = (D11 - D22) / 2,
+    kappa = (K11 - K22) / 2 (differences taken term by term, so a symmetric beam's
+    splitting is not lost to rounding of omega^2).
+    """
+
+    def __init__(self, form: "FirstOrderForm") -> None:
+        model = form.model
+        size = 4 * model.n_modes
+        weights = np.zeros((_N_FEATURES, 8))          # phi -> A weights [1, c1..c6, w1]
+        centrifugal = 1.0 if model.centrifugal else 0.0
+        weights[0, 0] = 1.0
+        weights[9, 1], weights[7, 1] = 1.0, centrifugal
+        weights[8, 2], weights[7, 2] = 1.0, centrifugal
+        weights[10, 5] = 1.0
+        weights[4, 6] = 1.0
+        weights[1, 7] = 1.0
+        forces = np.zeros((_N_FEATURES, 6))           # phi -> force_coefficients
+        forces[13, 0] = forces[14, 1] = forces[15, 2] = forces[16, 3] = 1.0
+        forces[6, 4] = forces[11, 4] = 1.0
+        forces[12, 5], forces[5, 5] = 1.0, -1.0
+        drive = np.zeros((_N_FEATURES, 2))
+        drive[17, 0] = drive[18, 1] = 1.0
+        parts = []
+        self.blocks = form.mode_blocks
+        if self.blocks is not None:
+            terms = form.a_terms
+            n_blocks = self.blocks.shape[0]
+            coeffs = np.zeros((terms.shape[0], n_blocks, 8))
+            scales = np.empty(n_blocks)
+            for k, (q, p, qd, pd) in enumerate(self.blocks):
+                omega = math.sqrt(-terms[0][pd, p])
+                scales[k] = omega
+                stiff = -terms[:, [qd, pd]][:, :, [q, p]] / omega**2
+                damp = -terms[:, [qd, pd]][:, :, [qd, pd]] / omega
+                coeffs[:, k] = np.stack([
+                    (damp[:, 0, 0] + damp[:, 1, 1]) / 2, (stiff[:, 0, 0] + stiff[:, 1, 1]) / 2,
+                    (damp[:, 0, 0] - damp[:, 1, 1]) / 2, (stiff[:, 0, 0] - stiff[:, 1, 1]) / 2,
+                    damp[:, 0, 1], stiff[:, 0, 1], damp[:, 1, 0], stiff[:, 1, 0]], axis=1)
+            parts.append(weights @ coeffs.reshape(terms.shape[0], -1))
+            self.scales = scales
+            self.n_blocks = n_blocks
+            # assembly of the half operators: block k, branch e -> column 2 k + e
+            cols = 2 * np.arange(n_blocks)[:, None, None] + np.arange(2)[None, None, :]
+            self.rows = self.blocks[:, :, None]          # (nb, 4, 1)
+            self.cols = cols                             # (nb, 1, 2)
+            self.half = 2 * n_blocks
+            # lane l = (beam, block k, branch e): flat index of its 4 states in (B, s, m)
+            beams = np.arange(_MAX_LANES // (2 * n_blocks))
+            state = self.blocks[None, :, None, :]                           # (1, nb, 1, 4)
+            column = (2 * np.arange(n_blocks)[:, None] + np.arange(2)[None, :])[None, :, :, None]
+            flat = (beams[:, None, None, None] * size + state) * self.half + column
+            self.lane_index = np.ascontiguousarray(
+                np.moveaxis(flat.reshape(-1, 4), 1, 0))                     # (4, lanes)
+            self.lane_scales = np.tile(np.repeat(scales, 2), len(beams)).astype(complex)
+        self.n_coeffs = sum(part.shape[1] for part in parts)
+        parts.append(forces @ form.b_terms)
+        parts.append(drive @ form.g_terms)
+        self.matrix = np.ascontiguousarray(np.concatenate(parts, axis=1))
+        self.size = size
+        self.tip_output = form.tip_output
+
+
+# Closed-form eigen-solution of one 2-DOF block (see _LinearMap): det(mu^2 + mu D + K) = 0
+# is written s^2 = q(mu) with s = mu^2 + dbar mu + kbar and
+# q(mu) = (mu d' + kappa)^2 + (mu D12 + K12)(mu D21 + K21), so the two upper-half-plane
+# roots solve mu = -dbar/2 + i sqrt(kbar - dbar^2/4 - e sqrt(q(mu))), e = +-1: a fixed
+# point whose contraction is ~ |q'| / (4 |r|) ~ omega1 / omega (tiny), with both close
+# roots of a near-degenerate (mode-matched) pair kept apart by the sign e. Products for
+# q2, q1, q0 (q = q2 mu^2 + q1 mu + q0) and dbar^2, taken from the eight coefficients:
+_PRODUCT_LEFT = np.array([2, 4, 2, 4, 6, 3, 5, 0])
+_PRODUCT_RIGHT = np.array([2, 6, 3, 7, 5, 3, 7, 0])
+_PRODUCT_SUM = np.zeros((8, 4))
+_PRODUCT_SUM[[0, 1], 0] = 1.0                  # q2 = d'^2 + D12 D21
+_PRODUCT_SUM[[2, 3, 4], 1] = [2.0, 1.0, 1.0]   # q1 = 2 d' kappa + D12 K21 + D21 K12
+_PRODUCT_SUM[[5, 6], 2] = 1.0                  # q0 = kappa^2 + K12 K21
+_PRODUCT_SUM[7, 3] = 0.25                      # dbar^2 / 4
+_PRODUCT_SUM_T = np.ascontiguousarray(_PRODUCT_SUM.T).astype(complex)
+_MAX_LANES = 4096
+_BRANCH_LANES = np.tile(np.array([1.0 + 0j, -1.0 + 0j]), _MAX_LANES // 2)
+_FIXED_POINT_MIN, _FIXED_POINT_MAX = 5, 5
+_OSCILLATORY = 0.1           # Im(mu) of every root at least this (scaled): real system, paired
+_CONDITION_FAST = 1e3        # eigenvalue condition number above which the eig path is used
+
+
+class _HalfOperator:
+    """Eigen-solution of a bank whose A has complex-conjugate eigenpairs only.
+
+    Only the upper-half-plane eigenvalues are kept (``rates`` (B, m), m = s / 2) with
+    their right vectors ``vectors`` (B, s, m) and left rows, stored transposed as
+    ``inverse_t`` (B, s, m); y = 2 Re(vectors @ eta) for a real state.
+    """
+
+    __slots__ = ("rates", "vectors", "inverse_t", "tip_vectors", "neg_inv_rates", "min_rate")
+
+    def __init__(self, rates, vectors, inverse_t, tip_vectors) -> None:
+        self.rates = rates
+        self.vectors = vectors
+        self.inverse_t = inverse_t
+        self.tip_vectors = tip_vectors
+        self.neg_inv_rates = -1.0 / rates
+        self.min_rate = float(np.abs(rates).min())
+
+
+def _closed_form_operator(linear: _LinearMap, coeffs: np.ndarray,
+                          conservative: np.ndarray | None) -> _HalfOperator | None:
+    """Half operator of a decoupled bank from its block coefficients, or None (use eig).
+
+    Works on "lanes" l = (beam, block, branch), flattened, so every operation is on
+    contiguous complex vectors (numpy call overhead dominates at this size).
+    """
+    count = coeffs.shape[0]
+    lanes = count * linear.half
+    if lanes > _MAX_LANES:
+        return None
+    f = np.repeat(coeffs.reshape(count * linear.n_blocks, 8).T, 2, axis=1).astype(complex, order="C")
+    prod = _PRODUCT_SUM_T @ (f[_PRODUCT_LEFT] * f[_PRODUCT_RIGHT])        # (4, lanes)
+    q2, q1, q0 = prod[0], prod[1], prod[2]
+    shift = -0.5 * f[0]
+    base = f[1] - prod[3]
+    sign = _BRANCH_LANES[:lanes]
+    mu = np.sqrt(base)
+    mu *= 1j
+    mu += shift
+    previous = math.inf
+    converged = False
+    for iteration in range(_FIXED_POINT_MAX):
+        r = q2 * mu
+        r += q1
+        r *= mu
+        r += q0
+        r = np.sqrt(r)
+        r *= sign
+        new = np.sqrt(base - r)
+        new *= 1j
+        new += shift
+        if iteration + 2 >= _FIXED_POINT_MIN:
+            # linear convergence with a tiny ratio (~ omega1 / omega); a fixed iteration count
+            # per lane keeps every beam's result independent of the others in the bank
+            delta = float(np.abs(new - mu).max())
+            if iteration + 1 == _FIXED_POINT_MIN and (delta <= 2e-15 or (delta <= 1e-13 and delta <= 1e-3 * previous)):
+                mu = new
+                converged = True
+                break
+            previous = delta
+        mu = new
+    if not converged:
+        return None
+    kl = mu * f[2] + f[3]
+    nb = -(mu * f[4] + f[5])
+    nc = -(mu * f[6] + f[7])
+    plus, minus = r + kl, r - kl                 # s +- kappa(mu), s = e r at the root
+    first = np.abs(plus) >= np.abs(minus)
+    x0 = np.where(first, nb, minus)
+    x1 = np.where(first, plus, nc)
+    z0 = np.where(first, nc, minus)
+    z1 = np.where(first, plus, nb)
+    # left rows: [z^T (mu + D~), z^T] / (z^T (2 mu + D~) x)   (scaled units)
+    l0 = z0 * (mu + f[0] + f[2]) + z1 * f[6]
+    l1 = z0 * f[4] + z1 * (mu + f[0] - f[2])
+    norm = l0 * x0 + l1 * x1 + mu * (z0 * x0 + z1 * x1)
+    modulus = np.abs(mu)
+    ok = mu.imag >= _OSCILLATORY * modulus
+    ok &= ((np.abs(x0) + np.abs(x1)) * (np.abs(z0) + np.abs(z1)) * (1.0 + modulus * modulus)
+           < _CONDITION_FAST * np.abs(norm))
+    if not ok.all():
+        return None
+    if conservative is not None:
+        rounding = np.repeat(conservative, linear.half) & (np.abs(mu.real) < 1e-9 * modulus)
+        mu = np.where(rounding, 1j * mu.imag, mu)
+    omega = linear.lane_scales[:lanes]
+    lam = mu * omega
+    inv_norm = 1.0 / norm
+    right = np.empty((4, lanes), dtype=complex)
+    right[0] = x0
+    right[1] = x1
+    np.multiply(lam, x0, out=right[2])
+    np.multiply(lam, x1, out=right[3])
+    left = np.empty((4, lanes), dtype=complex)
+    np.multiply(l0, inv_norm, out=left[0])
+    np.multiply(l1, inv_norm, out=left[1])
+    inv_norm /= omega
+    np.multiply(z0, inv_norm, out=left[2])
+    np.multiply(z1, inv_norm, out=left[3])
+    size, half = linear.size, linear.half
+    vectors = np.zeros((count, size, half), dtype=complex)
+    inverse_t = np.zeros((count, size, half), dtype=complex)
+    where = linear.lane_index[:, :lanes]
+    vectors.reshape(-1)[where] = right
+    inverse_t.reshape(-1)[where] = left
+    return _HalfOperator(lam.reshape(count, half), vectors, inverse_t, linear.tip_output @ vectors)
 
 
 def _mode_blocks(a_terms: np.ndarray, n_modes: int) -> np.ndarray | None:
@@ -303,6 +518,30 @@ def decompose(form: FirstOrderForm, a: np.ndarray, decoupled: bool = False,
     return BankOperator(rates, vectors, inverse, form.tip_output @ vectors, a, defective)
 
 
+def _closed_form_full(form: FirstOrderForm, w: np.ndarray, dw: np.ndarray,
+                      spring: np.ndarray) -> BankOperator | None:
+    """The closed-form eigen-solution as a full :class:`BankOperator` (conjugates added), or None.
+
+    The batch path uses it where the streaming path does, so both see the same
+    (rounding-exact) eigenvalues, which matters over hour-long tracks.
+    """
+    if form.mode_blocks is None or np.any(spring):
+        return None
+    count = w.shape[0]
+    zeros2 = np.zeros((count, 2))
+    coeffs = _features(w, dw, zeros2, np.zeros_like(w), zeros2) @ form.linear.matrix[:, :form.linear.n_coeffs]
+    conservative = form.conservative(dw) if form.undamped else None
+    half = _closed_form_operator(form.linear, coeffs, conservative)
+    if half is None:
+        return None
+    rates = np.concatenate([half.rates, half.rates.conj()], axis=1)
+    vectors = np.concatenate([half.vectors, half.vectors.conj()], axis=2)
+    inverse_t = np.concatenate([half.inverse_t, half.inverse_t.conj()], axis=2)
+    a = form.a_matrix(w, dw, spring)
+    return BankOperator(rates, vectors, np.swapaxes(inverse_t, 1, 2), form.tip_output @ vectors, a,
+                        np.zeros(count, dtype=bool))
+
+
 def _blockwise_eig(scaled: np.ndarray, blocks: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Eigen-decomposition of block-diagonal (after permutation) matrices, block by block."""
     count, size = scaled.shape[0], scaled.shape[1]
@@ -412,6 +651,81 @@ def _coefficient_form(operator: BankOperator, eta0: np.ndarray, beta: np.ndarray
     return tips, end
 
 
+def _grid_exp(rates: np.ndarray, first: float, spacing: float, count: int) -> np.ndarray:
+    """exp(rates * (first + j spacing)) for j < count, shape (B, count, m), from two small tables."""
+    inner = max(1, int(math.isqrt(max(count - 1, 0))) + 1)
+    outer = -(-count // inner)
+    near = np.exp(rates[:, None, :] * (first + spacing * np.arange(inner))[None, :, None])
+    far = np.exp(rates[:, None, :] * (spacing * inner * np.arange(outer))[None, :, None])
+    table = far[:, :, None, :] * near[:, None, :, :]
+    return table.reshape(rates.shape[0], outer * inner, rates.shape[1])[:, :count]
+
+
+def _propagate_half(operator: _HalfOperator, states: np.ndarray, b: np.ndarray, g: np.ndarray,
+                    omega: np.ndarray, phase0: np.ndarray, duration: float,
+                    offsets: np.ndarray | None, grid: tuple[float, float, int] | None
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """:func:`propagate` for a :class:`_HalfOperator` (conjugate modes implied: y = 2 Re).
+
+    Returns tips (B, K, 2), end states (B, s) and, on a ``grid`` (first, spacing,
+    count) of offsets, the drive carrier exp(i (phase0 + omega tau_j)) (B, K).
+    """
+    lam = operator.rates                                                  # (B, m)
+    count, half = lam.shape
+    inverse_t = operator.inverse_t
+    eta0 = np.matmul(states[:, None, :], inverse_t)[:, 0]
+    beta = np.matmul(b[:, None, :], inverse_t)[:, 0]
+    gamma = np.matmul(g[:, None, :], inverse_t)[:, 0]
+    spin = (1j * omega)[:, None]                                          # (B, 1)
+    if grid is not None:
+        scale = max(duration, grid[0] + grid[1] * (grid[2] - 1) if grid[2] else 0.0)
+    else:
+        scale = max(duration, float(offsets.max(initial=0.0)))
+    below = spin - lam
+    rot = np.exp(1j * phase0)
+    if min(operator.min_rate, float(np.abs(below).min())) * scale <= _REGULAR:
+        taus = np.append(offsets if grid is None else grid[0] + grid[1] * np.arange(grid[2]), duration)
+        eta = bank_modal(lam, eta0, beta, gamma, omega, phase0, taus)
+        tips = 2.0 * np.einsum("bks,bos->bko", eta[:, :-1, :], operator.tip_vectors).real
+        end = eta[:, -1, :]
+        carrier = None if grid is None else rot[:, None] * np.exp(spin * (taus[:-1])[None, :])
+    else:
+        # eta(tau) = a e^{lam tau} + c + p e^{i w tau} + n e^{-i w tau}
+        forced = np.empty((count, half, 3), dtype=complex)
+        c, p, n = forced[:, :, 0], forced[:, :, 1], forced[:, :, 2]
+        np.multiply(beta, operator.neg_inv_rates, out=c)
+        gamma_half = -0.5j * gamma
+        np.divide(gamma_half * rot[:, None], below, out=p)
+        np.divide(gamma_half / rot[:, None], spin + lam, out=n)
+        a = eta0 - c
+        a -= p
+        a -= n
+        growth = np.exp(lam * duration)
+        turn = np.exp(spin * duration)
+        end = growth * a + c + p * turn + n / turn
+        weights = operator.tip_vectors                                       # (B, 2, m)
+        tip_forced = weights @ forced                                        # (B, 2, 3)
+        coef = np.empty((count, half + 1, 2), dtype=complex)
+        np.multiply(np.swapaxes(weights, 1, 2), a[:, :, None], out=coef[:, :half])
+        coef[:, half] = tip_forced[:, :, 1] + tip_forced[:, :, 2].conj()
+        rates = np.empty((count, half + 1), dtype=complex)
+        rates[:, :half] = lam
+        rates[:, half:] = spin
+        if grid is not None:
+            table = _grid_exp(rates, grid[0], grid[1], grid[2])
+            carrier = rot[:, None] * table[:, :, half]
+        else:
+            table = np.exp(rates[:, None, :] * offsets[None, :, None])
+            carrier = None
+        tips = table @ coef
+        tips = tips.real
+        tips += tip_forced[:, None, :, 0].real
+        tips *= 2.0
+    new_states = np.matmul(operator.vectors, end[:, :, None])[:, :, 0].real
+    new_states *= 2.0
+    return tips, new_states, carrier
+
+
 def augmented_states(a: np.ndarray, state: np.ndarray, b: np.ndarray, g: np.ndarray,
                      omega: float, phase0: float, tau: np.ndarray) -> np.ndarray:
     """Exact states y(tau_k) (K, s) through expm of [[A, g, 0, b], oscillator, 0] (any A)."""
@@ -428,28 +742,53 @@ def augmented_states(a: np.ndarray, state: np.ndarray, b: np.ndarray, g: np.ndar
 
 
 class OperatorCache:
-    """LRU cache of :class:`BankOperator` keyed by the inputs that set A."""
+    """LRU cache of bank operators keyed by the inputs that set A.
 
-    def __init__(self, form: FirstOrderForm, max_entries: int = 256) -> None:
+    A decoupled bank (see :meth:`FirstOrderForm.decoupled`) whose every eigenvalue is
+    oscillatory gets its eigen-solution in closed form (``_closed_form_operator``:
+    exact to rounding, no LAPACK call); anything else (springs coupling the modes,
+    overdamped or statically unstable modes, ill-conditioned pairs) goes through the
+    batched eigen-decomposition of :func:`decompose`. ``fast = False`` forces the latter.
+    """
+
+    def __init__(self, form: FirstOrderForm, max_entries: int = 256, fast: bool = True) -> None:
         self.form = form
         self.max_entries = max_entries
-        self._entries: OrderedDict[bytes, BankOperator] = OrderedDict()
+        self.fast = fast
+        self._entries: OrderedDict[bytes, object] = OrderedDict()
         self.hits = 0
         self.misses = 0
+        self.closed_form = 0
 
-    def get(self, inputs: StepInputs) -> BankOperator:
+    def get(self, inputs: StepInputs) -> BankOperator | _HalfOperator:
         """The operator for these inputs, built on a miss."""
-        key = inputs.a_key()
+        return self._get(inputs.angular_velocity, inputs.angular_acceleration, inputs.spring_n_per_m)
+
+    def _get(self, w: np.ndarray, dw: np.ndarray, spring: np.ndarray,
+             coeffs: np.ndarray | None = None) -> BankOperator | _HalfOperator:
+        key = w.tobytes() + dw.tobytes() + spring.tobytes()
         operator = self._entries.get(key)
         if operator is not None:
             self.hits += 1
             self._entries.move_to_end(key)
             return operator
         self.misses += 1
-        a = self.form.a_matrix(inputs.angular_velocity, inputs.angular_acceleration,
-                               inputs.spring_n_per_m)
-        operator = decompose(self.form, a, self.form.decoupled(inputs.spring_n_per_m),
-                             self.form.conservative(inputs.angular_acceleration))
+        form = self.form
+        conservative = None
+        if form.undamped:
+            conservative = dw[:, 0] == 0.0
+            if not conservative.any():
+                conservative = None
+        if self.fast and form.mode_blocks is not None and not spring.any():
+            if coeffs is None:
+                phi = _features(w, dw, np.zeros((w.shape[0], 2)), np.zeros_like(w), np.zeros((w.shape[0], 2)))
+                coeffs = np.einsum("bf,fm->bm", phi, form.linear.matrix[:, :form.linear.n_coeffs])
+            operator = _closed_form_operator(form.linear, coeffs, conservative)
+            if operator is not None:
+                self.closed_form += 1
+        if operator is None:
+            a = form.a_matrix(w, dw, spring)
+            operator = decompose(form, a, form.decoupled(spring), form.conservative(dw))
         self._entries[key] = operator
         if len(self._entries) > self.max_entries:
             self._entries.popitem(last=False)
@@ -523,21 +862,50 @@ class BeamBank:
             raise InputError(f"inputs have {inputs.count} rows for a bank of {self.count} beams")
         if duration == 0.0:
             return np.repeat(self.tip_displacements()[:, None, :], offsets.size, axis=1)
-        operator = self.cache.get(inputs)
-        b = self.form.b_vector(inputs)
         if drive is None:
-            g = np.zeros_like(b)
+            amplitude = np.zeros((self.count, 2))
             omega = np.zeros(self.count)
             phase0 = np.zeros(self.count)
         else:
-            g = _stacked("drive amplitude_n", drive.amplitude_n, 2, self.count) @ self.form.g_terms
+            amplitude = _stacked("drive amplitude_n", drive.amplitude_n, 2, self.count)
             omega = np.broadcast_to(np.asarray(drive.frequency_rad_s, dtype=float), (self.count,))
             phase0 = np.broadcast_to(np.asarray(drive.phase0_rad, dtype=float), (self.count,))
-        tips, new_states = propagate(self.form, operator, self.states, b, g, omega, phase0,
-                                     offsets, duration)
+        tips, _ = self._advance(duration, inputs.angular_velocity, inputs.angular_acceleration,
+                                inputs.specific_force, inputs.tip_force_n, inputs.spring_n_per_m,
+                                amplitude, omega, phase0, offsets=offsets)
+        return tips
+
+    def _advance(self, duration: float, w: np.ndarray, dw: np.ndarray, specific: np.ndarray,
+                 tip: np.ndarray, spring: np.ndarray, amplitude: np.ndarray, omega: np.ndarray,
+                 phase0: np.ndarray, offsets: np.ndarray | None = None,
+                 grid: tuple[float, float, int] | None = None) -> tuple[np.ndarray, np.ndarray | None]:
+        """:meth:`step` on validated float arrays (B, .) and a duration > 0 (no checks).
+
+        Samples at ``offsets`` (K,) or on ``grid`` = (first, spacing, count), offsets
+        first + j spacing; with a grid the drive carrier exp(i (phase0 + omega tau_j))
+        (B, K) is returned too (else None).
+        """
+        form = self.form
+        linear = form.linear
+        # einsum, not BLAS: row by row the same sums whatever B (bank = B single beams, bit for bit)
+        out = np.einsum("bf,fm->bm", _features(w, dw, tip, specific, amplitude), linear.matrix)
+        n_coeffs = linear.n_coeffs
+        size = linear.size
+        b = out[:, n_coeffs:n_coeffs + size]
+        g = out[:, n_coeffs + size:]
+        operator = self.cache._get(w, dw, spring, out[:, :n_coeffs] if n_coeffs else None)
+        if isinstance(operator, _HalfOperator):
+            tips, new_states, carrier = _propagate_half(operator, self.states, b, g, omega, phase0,
+                                                        duration, offsets, grid)
+        else:
+            if offsets is None:
+                offsets = grid[0] + grid[1] * np.arange(grid[2])
+            tips, new_states = propagate(form, operator, self.states, b, g, omega, phase0,
+                                         offsets, duration)
+            carrier = None if grid is None else np.exp(1j * (phase0[:, None] + omega[:, None] * offsets))
         self.states = new_states
         self.time_s += duration
-        return tips
+        return tips, carrier
 
     def tip_displacements(self) -> np.ndarray:
         """(u2(L), u3(L)) [m] of each beam now, shape (B, 2)."""
@@ -693,8 +1061,10 @@ class _TrackChunk:
         self.form = form
         self.edges = edges
         self.which = which.reshape(-1)
-        self.operator = decompose(form, form.a_matrix(unique[:, :3], unique[:, 3:6], unique[:, 6:8]),
-                                  form.decoupled(unique[:, 6:8]), form.conservative(unique[:, 3:6]))
+        self.operator = _closed_form_full(form, unique[:, :3], unique[:, 3:6], unique[:, 6:8])
+        if self.operator is None:
+            self.operator = decompose(form, form.a_matrix(unique[:, :3], unique[:, 3:6], unique[:, 6:8]),
+                                      form.decoupled(unique[:, 6:8]), form.conservative(unique[:, 3:6]))
         self.b = form.b_vector(inputs)
         self.g = np.broadcast_to(np.array(drive.amplitude_n) @ form.g_terms, self.b.shape)
         count = len(self.which)

@@ -53,7 +53,8 @@ class BaseMotion:
     @property
     def origin_acceleration(self) -> np.ndarray:
         """Acceleration of the base origin, dV/dt + omega x V [m/s^2] (R1 of Eq. 16)."""
-        return self.acceleration + np.cross(self.angular_velocity, self.velocity)
+        (w1, w2, w3), (v1, v2, v3) = self.angular_velocity.tolist(), self.velocity.tolist()
+        return self.acceleration + np.array([w2 * v3 - w3 * v2, w3 * v1 - w1 * v3, w1 * v2 - w2 * v1])
 
     @property
     def specific_force(self) -> np.ndarray:

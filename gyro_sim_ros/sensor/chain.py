@@ -205,22 +205,22 @@ class SensorChain:
         h = end_s - start
         # raw sample grid: global index j, time origin + j * spacing, in [start, end)
         last = math.ceil((end_s - self.origin_s) * self.raw_rate_hz - 1e-9)
-        idx = np.arange(self.raw_index, max(last, self.raw_index))
-        self.raw_index = max(last, self.raw_index)
-        times = self.origin_s + idx * self.raw_spacing_s
-        offsets = np.clip(times - start, 0.0, h)
+        first_index = self.raw_index
+        k = max(last - first_index, 0)
+        self.raw_index = first_index + k
+        times = self.origin_s + np.arange(first_index, first_index + k) * self.raw_spacing_s
+        first_offset = max(self.origin_s + first_index * self.raw_spacing_s - start, 0.0)
         # forces: drive + thermomechanical
-        tip_force = np.zeros((b, 2))
         amplitude = np.zeros((b, 2))
         amplitude[:, 1] = self.force
         if self.thermal_on and h > 0:
-            rng = self.rng
-            tip_force += rng.standard_normal((b, 2)) * np.sqrt(self.thermal_psd / (2.0 * h))
-            amplitude += rng.standard_normal((b, 2)) * np.sqrt(2.0 * self.thermal_psd / (2.0 * h))
-        inputs = StepInputs(w, dw, f, tip_force, self.spring)
-        drive = BankDrive(amplitude, self.omega.copy(), self.theta.copy())
-        tips = self.bank.step(h, inputs, drive, offsets)            # (B, K, 2)
-        theta_k = self.theta[:, None] + self.omega[:, None] * offsets[None, :]
+            draws = self.rng.standard_normal((2, b, 2))
+            tip_force = draws[0] * np.sqrt(self.thermal_psd / (2.0 * h))
+            amplitude += draws[1] * np.sqrt(2.0 * self.thermal_psd / (2.0 * h))
+        else:
+            tip_force = np.zeros((b, 2))
+        tips, carrier = self.bank._advance(h, w, dw, f, tip_force, self.spring, amplitude, self.omega,
+                                           self.theta, grid=(first_offset, self.raw_spacing_s, k))
         self.theta = np.mod(self.theta + self.omega * h, _TWO_PI)
         self.time_s = end_s
         self.steps += 1
@@ -236,7 +236,7 @@ class SensorChain:
         # demodulation + low-pass
         k = times.size
         if k:
-            s, c = 2.0 * np.sin(theta_k), 2.0 * np.cos(theta_k)
+            s, c = 2.0 * carrier.imag, 2.0 * carrier.real                     # 2 sin, 2 cos of the NCO
             u2, u3 = measured[:, :, 0], measured[:, :, 1]
             drive_in = np.concatenate([u3 * s, u3 * c])                        # (2B, K)
             sense_f = _filter_rows(self.sos_sense, np.concatenate([u2 * s, u2 * c, drive_in]),

@@ -28,6 +28,12 @@ from gyro_sim_ros.sensor.chain import SensorChain
 from gyro_sim_ros.sensor.config import K_BOLTZMANN, SensorConfig, arw_to_rad_sqrt_s, deg_h_to_rad_s
 
 
+def _cross_matrix(v: np.ndarray) -> np.ndarray:
+    """[v]x: the matrix of v x (.)."""
+    x, y, z = v.tolist()
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
 class LargeDeflectionWarning(UserWarning):
     """A beam's tip deflection exceeded the small-deflection limit of the linear model."""
 
@@ -151,6 +157,7 @@ class GyroTriad:
         self.bias = BiasModel(config, np.random.default_rng(bias_seq))
         self.rotations = config.mounting.rotations()
         self.lever_arms = np.array(config.mounting.lever_arm_m)
+        self._rotations_t = np.ascontiguousarray(np.transpose(self.rotations, (0, 2, 1)))
         self.motion = BaseMotion()
         self.time_s = float(start_time_s)
         self.output_rate_hz = config.electronics.output_rate_hz
@@ -174,11 +181,11 @@ class GyroTriad:
     def beam_inputs(self, motion: BaseMotion) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(omega_k, omega_dot_k, f_k) of the three beams (3, 3) for an IMU-frame motion."""
         w, dw = motion.angular_velocity, motion.angular_acceleration
-        r = self.lever_arms
-        f_root = (motion.specific_force[None, :] + np.cross(dw[None, :], r)
-                  + np.cross(w[None, :], np.cross(w[None, :], r)))
-        rt = np.transpose(self.rotations, (0, 2, 1))                 # R_k^T
-        return rt @ w, rt @ dw, np.einsum("kij,kj->ki", rt, f_root)
+        # f_root = f + dw x r + w x (w x r), with the cross products as matrices (np.cross is slow)
+        f_root = motion.specific_force + self.lever_arms @ (_cross_matrix(w) @ _cross_matrix(w)
+                                                            + _cross_matrix(dw)).T
+        rt = self._rotations_t                                       # R_k^T
+        return rt @ w, rt @ dw, np.matmul(rt, f_root[:, :, None])[:, :, 0]
 
     def set_electrostatic_springs(self, sense_n_per_m: float, drive_n_per_m: float) -> None:
         """Change the tip springs (f_D2, f_D3) of all beams from now on (e.g. a tuning step)."""
