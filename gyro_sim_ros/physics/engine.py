@@ -1112,14 +1112,55 @@ class _TrackChunk:
             states[k + 1] = state
 
     def samples(self, states: np.ndarray, steps: np.ndarray, times: np.ndarray) -> np.ndarray:
-        """Tip displacements at ``times`` in ``steps`` of this chunk."""
+        """Tip displacements at ``times`` in ``steps`` of this chunk.
+
+        Per step, the harmonic-coefficient form (see :func:`propagate`) turns each
+        sample into one exponential per mode; steps near an undamped resonance use
+        the exprel form, defective ones the exponential.
+        """
         offsets = times - self.edges[steps]
         op = self.which[steps]
-        eta0 = np.einsum("kij,kj->ki", self.operator.inverse[op], states[steps])
-        tips = np.einsum("ks,kos->ko", self._modal(steps, eta0, offsets), self.operator.tip_vectors[op]).real
+        regular, a, forced_tips = self._coefficients(states)
+        tips = np.empty((times.size, 2))
+        fine = regular[steps]
+        if np.any(fine):
+            k, o = steps[fine], op[fine]
+            decay = np.exp(self.operator.rates[o] * offsets[fine, None]) * a[k]
+            turn = np.exp(1j * self.omega[k] * offsets[fine])[:, None]
+            tips[fine] = (np.einsum("ks,kos->ko", decay, self.operator.tip_vectors[o])
+                          + forced_tips[k, 0] + turn * forced_tips[k, 1] + forced_tips[k, 2] / turn).real
+        if not np.all(fine):
+            rest = ~fine
+            eta0 = np.einsum("kij,kj->ki", self.operator.inverse[op[rest]], states[steps[rest]])
+            tips[rest] = np.einsum("ks,kos->ko", self._modal(steps[rest], eta0, offsets[rest]),
+                                   self.operator.tip_vectors[op[rest]]).real
         for k in np.nonzero(self.operator.defective[op])[0]:
             tips[k] = self._dense(steps[k], states[steps[k]], offsets[k:k + 1])[0] @ self.form.tip_output.T
         return tips
+
+    def _coefficients(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per step: regular flag, A (steps, s) and the tip images of C, P, N (steps, 3, 2)."""
+        op = self.which
+        inverse = self.operator.inverse[op]
+        rates = self.operator.rates[op]
+        eta0 = np.einsum("kij,kj->ki", inverse, states[:-1])
+        beta = np.einsum("kij,kj->ki", inverse, self.b)
+        gamma = np.einsum("kij,kj->ki", inverse, self.g)
+        spin = 1j * self.omega[:, None]
+        scale = np.diff(self.edges)[:, None]
+        regular = np.all(((beta == 0) | (np.abs(rates) * scale > _REGULAR)) & (
+            (gamma == 0) | ((np.abs(spin - rates) * scale > _REGULAR)
+                            & (np.abs(spin + rates) * scale > _REGULAR))), axis=1)
+        rot = np.exp(1j * self.phase0)[:, None]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            c = np.where(beta == 0, 0.0, -beta / rates)
+            p = np.where(gamma == 0, 0.0, gamma * rot / (2j * (spin - rates)))
+            n = np.where(gamma == 0, 0.0, gamma / rot / (2j * (spin + rates)))
+        a = np.where(regular[:, None], eta0 - c - p - n, 0.0)
+        forced = np.stack([c, p, n], axis=1)                                   # (steps, 3, s)
+        forced_tips = np.einsum("kcs,kos->kco", np.where(regular[:, None, None], forced, 0.0),
+                                self.operator.tip_vectors[op])
+        return regular, a, forced_tips
 
     def _dense(self, step: int, state: np.ndarray, tau: np.ndarray) -> np.ndarray:
         return augmented_states(self.operator.generator[self.which[step]], state, self.b[step],
