@@ -24,7 +24,8 @@ import time
 import numpy as np
 
 from gyro_sim_ros.physics.damping import ModalDamping
-from gyro_sim_ros.physics.engine import BankDrive, BeamBank, DriveInput, StepInputs, simulate_track
+from gyro_sim_ros.physics.engine import BankDrive, BeamBank, DriveInput, StepInputs
+from gyro_sim_ros.physics.track import simulate_track
 from gyro_sim_ros.physics.equations import BeamModel
 from gyro_sim_ros.physics.forces import TipForces
 from gyro_sim_ros.physics.modes import natural_frequencies_rad_s

@@ -12,7 +12,8 @@ import numpy as np
 
 from gyro_sim_ros.errors import GyroSimError
 from gyro_sim_ros.physics.damping import ModalDamping
-from gyro_sim_ros.physics.engine import BeamEngine, DriveInput, ramp_inputs, simulate_track
+from gyro_sim_ros.physics.engine import BeamEngine, DriveInput, ramp_inputs
+from gyro_sim_ros.physics.track import simulate_track
 from gyro_sim_ros.physics.equations import BeamModel
 from gyro_sim_ros.physics.forces import HarmonicDrive
 from gyro_sim_ros.physics.frequency import MODELS, closed_form_frequencies

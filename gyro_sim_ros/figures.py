@@ -85,7 +85,8 @@ RESPONSE_CASES = {
 
 def response_figures(params: BeamParameters, out_dir: Path, periods: int = 60, modes: int = 2) -> list[Path]:
     """The paper's undamped response cases (Figs. 6-13) with the engine: one PNG + CSV per figure."""
-    from gyro_sim_ros.physics.engine import DriveInput, ramp_inputs, simulate_track
+    from gyro_sim_ros.physics.engine import DriveInput, ramp_inputs
+    from gyro_sim_ros.physics.track import simulate_track
     from gyro_sim_ros.physics.equations import BeamModel
     from gyro_sim_ros.physics.modes import natural_frequencies_rad_s
     from gyro_sim_ros.physics.motion import BaseMotion

@@ -6,8 +6,9 @@ from numpy.testing import assert_allclose, assert_array_equal
 
 from gyro_sim_ros.errors import GyroSimError, InputError
 from gyro_sim_ros.physics.damping import ModalDamping
-from gyro_sim_ros.physics.engine import (BankDrive, BeamBank, BeamEngine, DriveInput, StepInputs,
-                                         exprel, raw_sample_times, simulate_track)
+from gyro_sim_ros.physics.engine import BankDrive, BeamBank, BeamEngine, DriveInput, StepInputs, raw_sample_times
+from gyro_sim_ros.physics.propagation import exprel
+from gyro_sim_ros.physics.track import simulate_track
 from gyro_sim_ros.physics.equations import BeamModel
 from gyro_sim_ros.physics.forces import TipForces
 from gyro_sim_ros.physics.modes import natural_frequencies_rad_s
