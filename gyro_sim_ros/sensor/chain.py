@@ -36,7 +36,7 @@ try:                                   # the compiled kernel of scipy.signal.sos
 except ImportError:                    # pragma: no cover - other scipy layouts
     _sosfilt_kernel = None
 
-from gyro_sim_ros.physics.engine import BankDrive, BeamBank, StepInputs
+from gyro_sim_ros.physics.engine import BeamBank
 from gyro_sim_ros.physics.equations import BeamModel
 from gyro_sim_ros.sensor.config import K_BOLTZMANN, SensorConfig
 
@@ -164,146 +164,261 @@ class SensorChain:
         self.z_drive = np.zeros(count, complex)     # last filtered drive phasor (vs NCO) [m]
         self.spring = np.tile([dev.sense_spring_n_per_m, dev.drive_spring_n_per_m], (count, 1)).astype(float)
         self.steps = 0
-        self._pending_clip = np.zeros(count, bool)
-        self._pending_defl = np.zeros(count)
+        self._pending_clip = None                   # ADC clipped since the last ODR instant (None: no)
+        self._pending_defl = None                   # max |u| / L since the last ODR instant (None: 0)
         self._last_amplitude = np.zeros(count)
+        self._full_scale_min = float(np.min(full_scale))
+        self._scale_h = None                        # h of the cached thermomechanical force scales
+        self._scales = None
 
-    # ------------------------------------------------------------------ stepping
     def advance(self, end_s: float, angular_velocity: np.ndarray, angular_acceleration: np.ndarray,
                 specific_force: np.ndarray, collect_raw: bool = True) -> ChainOutput:
         """Hold the beam-frame inputs (B, 3) from now to ``end_s``; outputs at ODR instants."""
-        total = end_s - self.time_s
-        n_sub = max(1, math.ceil(total / self.config.drive.loop_period_s - 1e-9)) if total > 0 else 0
-        outs = []
-        raws_t, raws_u = [], []
-        if n_sub:
-            inputs_base = (np.asarray(angular_velocity, float), np.asarray(angular_acceleration, float),
-                           np.asarray(specific_force, float))
-            edges = self.time_s + total * np.arange(1, n_sub + 1) / n_sub
-            edges[-1] = end_s
-            for edge in edges:
-                out, t, u = self._substep(edge, *inputs_base)
-                outs.extend(out)
-                if collect_raw:
-                    raws_t.append(t)
-                    raws_u.append(u)
+        outs, raw_t, raw_u = self._advance_outs(end_s, angular_velocity, angular_acceleration,
+                                                specific_force, collect_raw)
         b = self.count
-        if outs:
+        if len(outs) == 1:
+            o = outs[0]                 # fresh arrays of one instant: views with a leading axis
+            stamps = np.array([o[0]])
+            arrays = [o[k][None] for k in range(1, 7)]
+        elif outs:
             stamps = np.array([o[0] for o in outs])
             arrays = [np.array([o[k] for o in outs]) for k in range(1, 7)]
         else:
             stamps = np.zeros(0)
             arrays = [np.zeros((0, b), complex), np.zeros((0, b)), np.zeros((0, b)),
                       np.zeros((0, b), bool), np.zeros((0, b), bool), np.zeros((0, b))]
+        return ChainOutput(stamps, *arrays, raw_t, raw_u)
+
+    def _advance_outs(self, end_s: float, angular_velocity, angular_acceleration, specific_force,
+                      collect_raw: bool = True):
+        """:meth:`advance` without the stacking: (list of per-instant tuples, raw_t, raw_u)."""
+        total = end_s - self.time_s
+        n_sub = max(1, math.ceil(total / self.config.drive.loop_period_s - 1e-9)) if total > 0 else 0
+        b = self.count
+        if not n_sub:
+            return [], np.zeros(0), np.zeros((b, 0, 2))
+        w = np.asarray(angular_velocity, float)
+        dw = np.asarray(angular_acceleration, float)
+        f = np.asarray(specific_force, float)
+        if n_sub == 1:
+            out, t, u = self._substep(end_s, w, dw, f)
+            if collect_raw:
+                return out, t, u
+            return out, np.zeros(0), np.zeros((b, 0, 2))
+        outs = []
+        raws_t, raws_u = [], []
+        edges = self.time_s + total * np.arange(1, n_sub + 1) / n_sub
+        edges[-1] = end_s
+        for edge in edges.tolist():
+            out, t, u = self._substep(edge, w, dw, f)
+            outs.extend(out)
+            if collect_raw:
+                raws_t.append(t)
+                raws_u.append(u)
         raw_t = np.concatenate(raws_t) if raws_t else np.zeros(0)
         raw_u = np.concatenate(raws_u, axis=1) if raws_u else np.zeros((b, 0, 2))
-        return ChainOutput(stamps, *arrays, raw_t, raw_u)
+        return outs, raw_t, raw_u
+
+    def _force_scales(self, h: float) -> tuple[np.ndarray, np.ndarray]:
+        """sqrt(S / 2h), sqrt(2 S / 2h) of the thermomechanical forces (cached per h)."""
+        if h != self._scale_h:
+            self._scale_h = h
+            self._scales = (np.sqrt(self.thermal_psd / (2.0 * h)),
+                            np.sqrt(2.0 * self.thermal_psd / (2.0 * h)))
+        return self._scales
 
     def _substep(self, end_s: float, w: np.ndarray, dw: np.ndarray, f: np.ndarray):
         b = self.count
         start = self.time_s
         h = end_s - start
         # raw sample grid: global index j, time origin + j * spacing, in [start, end)
-        last = math.ceil((end_s - self.origin_s) * self.raw_rate_hz - 1e-9)
+        origin = self.origin_s
+        spacing = self.raw_spacing_s
+        last = math.ceil((end_s - origin) * self.raw_rate_hz - 1e-9)
         first_index = self.raw_index
         k = max(last - first_index, 0)
         self.raw_index = first_index + k
-        times = self.origin_s + np.arange(first_index, first_index + k) * self.raw_spacing_s
-        first_offset = max(self.origin_s + first_index * self.raw_spacing_s - start, 0.0)
+        times = origin + np.arange(first_index, first_index + k) * spacing
+        first_offset = max(origin + first_index * spacing - start, 0.0)
         # forces: drive + thermomechanical
-        amplitude = np.zeros((b, 2))
-        amplitude[:, 1] = self.force
         if self.thermal_on and h > 0:
             draws = self.rng.standard_normal((2, b, 2))
-            tip_force = draws[0] * np.sqrt(self.thermal_psd / (2.0 * h))
-            amplitude += draws[1] * np.sqrt(2.0 * self.thermal_psd / (2.0 * h))
+            s_static, s_band = self._force_scales(h)
+            tip_force = draws[0] * s_static
+            amplitude = draws[1] * s_band
+            amplitude[:, 1] += self.force
         else:
             tip_force = np.zeros((b, 2))
+            amplitude = np.zeros((b, 2))
+            amplitude[:, 1] = self.force
         tips, carrier = self.bank._advance(h, w, dw, f, tip_force, self.spring, amplitude, self.omega,
-                                           self.theta, grid=(first_offset, self.raw_spacing_s, k))
+                                           self.theta, grid=(first_offset, spacing, k))
+        if not (carrier.dtype == np.complex128 and carrier.flags.c_contiguous):
+            carrier = np.ascontiguousarray(carrier, dtype=complex)
         self.theta = np.mod(self.theta + self.omega * h, _TWO_PI)
         self.time_s = end_s
         self.steps += 1
         # pick-off, ADC
-        measured = tips
         if self.pickoff_sigma > 0 and tips.size:
-            measured = tips + self.rng.standard_normal(tips.shape) * self.pickoff_sigma
-        clipped_sample = np.any(np.abs(measured) > self.adc_full_scale, axis=2)    # (B, K)
-        measured = np.clip(measured, -self.adc_full_scale, self.adc_full_scale)
-        if self.adc_lsb is not None:
-            measured = np.round(measured / self.adc_lsb) * self.adc_lsb
-        deflection = np.max(np.abs(tips), axis=2) / self.length_m                # (B, K)
-        # demodulation + low-pass
+            measured = self.rng.standard_normal(tips.shape)
+            measured *= self.pickoff_sigma
+            measured += tips
+        else:
+            measured = np.array(tips, dtype=float)          # own copy (modified in place below)
+        full_scale = self.adc_full_scale
         k = times.size
+        clipped_sample = None                           # None: no sample clipped in this step
         if k:
-            s, c = 2.0 * carrier.imag, 2.0 * carrier.real                     # 2 sin, 2 cos of the NCO
-            u2, u3 = measured[:, :, 0], measured[:, :, 1]
-            drive_in = np.concatenate([u3 * s, u3 * c])                        # (2B, K)
-            sense_f = _filter_rows(self.sos_sense, np.concatenate([u2 * s, u2 * c, drive_in]),
-                                   self.zi_sense)
-            drive_f = _filter_rows(self.sos_drive, drive_in, self.zi_drive)
-            zs_all = sense_f[:b] + 1j * sense_f[b:2 * b]                        # (B, K)
-            zr_all = sense_f[2 * b:3 * b] + 1j * sense_f[3 * b:]
-            zd_all = drive_f[:b] + 1j * drive_f[b:]
+            peak = max(measured.max(), -measured.min())
+            if peak > self._full_scale_min:
+                clipped_sample = np.any(np.abs(measured) > full_scale, axis=2)    # (B, K)
+                np.clip(measured, -full_scale, full_scale, out=measured)
+        if self.adc_lsb is not None:
+            lsb = self.adc_lsb
+            np.divide(measured, lsb, out=measured)
+            np.rint(measured, out=measured)
+            np.multiply(measured, lsb, out=measured)
+        # demodulation + low-pass
+        if k:
+            abs_tips = np.abs(tips).reshape(b, 2 * k)        # (B, 2K): max over a window / L
+            sc = np.empty((2, b, k))                          # 2 sin, 2 cos of the NCO
+            np.multiply(2.0, carrier.imag, out=sc[0])
+            np.multiply(2.0, carrier.real, out=sc[1])
+            planar = np.ascontiguousarray(measured.transpose(2, 0, 1))    # (2, B, K): u2, u3
+            x = np.empty((4 * b, k))                          # rows: u2 sin, u2 cos, u3 sin, u3 cos
+            np.multiply(planar[:, None], sc[None], out=x.reshape(2, 2, b, k))
+            drive_f = x[2 * b:].copy()
+            if _sosfilt_kernel is not None:
+                _sosfilt_kernel(self.sos_sense, x, self.zi_sense)
+                _sosfilt_kernel(self.sos_drive, drive_f, self.zi_drive)
+                sense_f = x
+            else:                                          # pragma: no cover
+                sense_f = _filter_rows(self.sos_sense, x, self.zi_sense)
+                drive_f = _filter_rows(self.sos_drive, drive_f, self.zi_drive)
+            sense4 = sense_f.reshape(2, 2, b, k)
+            drive2 = drive_f.reshape(2, b, k)
         # ODR instants in (start, end]: the filtered value at the last raw sample <= t_o
         outs = []
         pos = 0
+        ready = self.ready
+        at_end = None
         while True:
-            t_o = self.origin_s + self.odr_index * self.odr_period_s
+            t_o = origin + self.odr_index * self.odr_period_s
             if t_o > end_s + 1e-12:
                 break
-            j = int(np.searchsorted(times, t_o + 1e-12, side="right")) - 1 if k else -1
+            j = int(times.searchsorted(t_o + 1e-12, side="right")) - 1 if k else -1
             if j >= 0:
-                zs, zd, zr = zs_all[:, j], zd_all[:, j], zr_all[:, j]
+                col = sense4[:, :, :, j]
+                zsr = col[:, 0] + 1j * col[:, 1]
+                dcol = drive2[:, :, j]
+                zs, zr, zd = zsr[0], zsr[1], dcol[0] + 1j * dcol[1]
+                end_instant = j == k - 1
             else:
                 zs, zd, zr = self.z_sense, self.z_drive, self.z_ref
+                end_instant = False
+            # the pending arrays are handed over (never modified in place afterwards)
             clip_win, defl_win = self._pending_clip, self._pending_defl
             if j >= pos:
-                clip_win = clip_win | np.any(clipped_sample[:, pos:j + 1], axis=1)
-                defl_win = np.maximum(defl_win, np.max(deflection[:, pos:j + 1], axis=1))
+                if clipped_sample is not None:
+                    window = np.any(clipped_sample[:, pos:j + 1], axis=1)
+                    clip_win = window if clip_win is None else clip_win | window
+                window = abs_tips[:, 2 * pos:2 * j + 2].max(axis=1) / self.length_m
+                defl_win = window if defl_win is None else np.maximum(defl_win, window)
                 pos = j + 1
-            self._pending_clip = np.zeros(b, bool)
-            self._pending_defl = np.zeros(b)
+            if clip_win is None:
+                clip_win = np.zeros(b, bool)
+            if defl_win is None:
+                defl_win = np.zeros(b)
+            self._pending_clip = None
+            self._pending_defl = None
             amp_r = np.abs(zr)
             ref = np.conj(zr) / np.where(amp_r > 0, amp_r, 1.0)
-            outs.append((t_o, zs * ref, np.abs(zd), np.abs(zs), self.ready.copy(), clip_win, defl_win))
+            amp_d = np.abs(zd)
+            if end_instant:
+                at_end = (zs, zd, zr, amp_d)
+            outs.append((t_o, zs * ref, amp_d, np.abs(zs), ready.copy(), clip_win, defl_win))
             self.odr_index += 1
+        amplitude_d = None
         if k:
             if pos < k:
-                self._pending_clip = self._pending_clip | np.any(clipped_sample[:, pos:], axis=1)
-                self._pending_defl = np.maximum(self._pending_defl, np.max(deflection[:, pos:], axis=1))
-            self.z_sense, self.z_drive, self.z_ref = zs_all[:, -1], zd_all[:, -1], zr_all[:, -1]
-        self._loop_update(h)
+                if clipped_sample is not None:
+                    tail = np.any(clipped_sample[:, pos:], axis=1)
+                    self._pending_clip = tail if self._pending_clip is None else self._pending_clip | tail
+                window = abs_tips[:, 2 * pos:].max(axis=1) / self.length_m
+                self._pending_defl = (window if self._pending_defl is None
+                                      else np.maximum(self._pending_defl, window))
+            if at_end is not None:
+                self.z_sense, self.z_drive, self.z_ref, amplitude_d = at_end
+            else:
+                zsr = sense4[:, 0, :, -1] + 1j * sense4[:, 1, :, -1]
+                self.z_sense, self.z_ref = zsr[0], zsr[1]
+                self.z_drive = drive2[0, :, -1] + 1j * drive2[1, :, -1]
+        self._loop_update(h, amplitude_d)
         return outs, times, measured
 
-    def _loop_update(self, h: float) -> None:
-        """AGC + PLL (closed loop) and the drive_ready logic, once per sub-step."""
+    def _loop_update(self, h: float, amplitude: np.ndarray | None = None) -> None:
+        """AGC + PLL (closed loop) and the drive_ready logic, once per sub-step.
+
+        ``amplitude``: |z_drive| if already known. Scalar Python floats per beam
+        (the same IEEE operations as the array form, bit for bit).
+        """
         drv = self.config.drive
         zd = self.z_drive
-        amplitude = np.abs(zd)
+        if amplitude is None:
+            amplitude = np.abs(zd)
+        amps = amplitude.tolist()
+        pi = math.pi
+        half_pi = 0.5 * pi
+        phase = [(a + half_pi + pi) % _TWO_PI - pi for a in np.arctan2(zd.imag, zd.real).tolist()]
+        self.phase_error = np.array(phase)
         setpoint = drv.amplitude_setpoint_m
-        self.phase_error = _wrap(np.angle(zd) + 0.5 * math.pi)
+        b = self.count
         if self.closed_loop and h > 0:
-            # AGC: relative force u = F / F_nominal, PI with anti-windup (clamping)
-            error = (setpoint - amplitude) / setpoint
-            integral = self.agc_integral + self.agc_ki * error * h
-            u = self.agc_kp * error + integral
+            agc_ki, agc_kp, pll_ki, pll_kp = self.agc_ki, self.agc_kp, self.pll_ki, self.pll_kp
             u_max = drv.max_force_factor
-            saturated = (u > u_max) | (u < 0.0)
-            self.agc_integral = np.where(saturated, self.agc_integral, integral)
-            self.force = np.clip(u, 0.0, u_max) * self.force_nominal
-            # PLL: PI on the phase error, gated until the pick-off amplitude is usable
-            usable = amplitude > 0.01 * setpoint
-            e = np.where(usable, self.phase_error, 0.0)
-            pull = drv.pull_range * self.omega_nominal
-            self.pll_integral = np.clip(self.pll_integral + self.pll_ki * e * h, -pull, pull)
-            self.omega = self.omega_nominal + np.clip(self.pll_kp * e + self.pll_integral, -pull, pull)
-        ok = ((np.abs(amplitude / setpoint - 1.0) < drv.ready_amplitude_tolerance)
-              & (np.abs(self.phase_error) < drv.ready_phase_tolerance_rad))
-        if not self.closed_loop:
+            force_nominal = self.force_nominal
+            omega_nominal = self.omega_nominal
+            pull = drv.pull_range * omega_nominal
+            usable_level = 0.01 * setpoint
+            agc_int = self.agc_integral.tolist()
+            pll_int = self.pll_integral.tolist()
+            force = [0.0] * b
+            omega = [0.0] * b
+            for i in range(b):
+                a = amps[i]
+                # AGC: relative force u = F / F_nominal, PI with anti-windup (clamping)
+                error = (setpoint - a) / setpoint
+                integral = agc_int[i] + agc_ki * error * h
+                u = agc_kp * error + integral
+                if not ((u > u_max) | (u < 0.0)):
+                    agc_int[i] = integral
+                force[i] = (0.0 if u < 0.0 else (u_max if u > u_max else u)) * force_nominal
+                # PLL: PI on the phase error, gated until the pick-off amplitude is usable
+                e = phase[i] if a > usable_level else 0.0
+                p = pll_int[i] + pll_ki * e * h
+                p = -pull if p < -pull else (pull if p > pull else p)
+                pll_int[i] = p
+                q = pll_kp * e + p
+                omega[i] = omega_nominal + (-pull if q < -pull else (pull if q > pull else q))
+            self.agc_integral = np.array(agc_int)
+            self.pll_integral = np.array(pll_int)
+            self.force = np.array(force)
+            self.omega = np.array(omega)
+        run = self.ready_run.tolist()
+        if self.closed_loop:
+            tol_a, tol_p = drv.ready_amplitude_tolerance, drv.ready_phase_tolerance_rad
+            for i in range(b):
+                ok = abs(amps[i] / setpoint - 1.0) < tol_a and abs(phase[i]) < tol_p
+                run[i] = run[i] + 1 if ok else 0
+        else:
             # open loop: the amplitude is not regulated; ready once it has settled
-            change = np.abs(amplitude - self._last_amplitude) / np.maximum(amplitude, 1e-30)
-            ok = (change < 1e-4) & (amplitude > 0.0)
+            last = self._last_amplitude.tolist()
+            for i in range(b):
+                a = amps[i]
+                change = abs(a - last[i]) / max(a, 1e-30)
+                ok = change < 1e-4 and a > 0.0
+                run[i] = run[i] + 1 if ok else 0
         self._last_amplitude = amplitude
-        self.ready_run = np.where(ok, self.ready_run + 1, 0)
+        self.ready_run = np.array(run, dtype=self.ready_run.dtype)
         self.ready = self.ready_run >= drv.ready_count

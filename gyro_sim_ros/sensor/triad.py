@@ -107,8 +107,9 @@ class BiasModel:
         """Bias of the next ODR sample (advances the processes by one ODR period)."""
         if self.active:
             w = self.rng.standard_normal((2, self.turn_on.size))
-            self.gm = self.phi * self.gm + math.sqrt(1 - self.phi**2) * self.sigma_gm * w[0]
-            self.walk = self.walk + self.rrw * math.sqrt(self.dt) * w[1]
+            # the scalar factors are the same left-to-right products as written out
+            self.gm = self.phi * self.gm + (math.sqrt(1 - self.phi**2) * self.sigma_gm) * w[0]
+            self.walk = self.walk + (self.rrw * math.sqrt(self.dt)) * w[1]
         return self.turn_on + self.gm + self.walk
 
 
@@ -158,6 +159,7 @@ class GyroTriad:
         self.rotations = config.mounting.rotations()
         self.lever_arms = np.array(config.mounting.lever_arm_m)
         self._rotations_t = np.ascontiguousarray(np.transpose(self.rotations, (0, 2, 1)))
+        self._no_lever_arms = not np.any(self.lever_arms)
         self.motion = BaseMotion()
         self.time_s = float(start_time_s)
         self.output_rate_hz = config.electronics.output_rate_hz
@@ -181,10 +183,13 @@ class GyroTriad:
     def beam_inputs(self, motion: BaseMotion) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(omega_k, omega_dot_k, f_k) of the three beams (3, 3) for an IMU-frame motion."""
         w, dw = motion.angular_velocity, motion.angular_acceleration
+        rt = self._rotations_t                                       # R_k^T
+        if self._no_lever_arms:
+            # f_root = f for every beam: R_k^T f (the same products as the stacked form)
+            return rt @ w, rt @ dw, rt @ motion.specific_force
         # f_root = f + dw x r + w x (w x r), with the cross products as matrices (np.cross is slow)
         f_root = motion.specific_force + self.lever_arms @ (_cross_matrix(w) @ _cross_matrix(w)
                                                             + _cross_matrix(dw)).T
-        rt = self._rotations_t                                       # R_k^T
         return rt @ w, rt @ dw, np.matmul(rt, f_root[:, :, None])[:, :, 0]
 
     def set_electrostatic_springs(self, sense_n_per_m: float, drive_n_per_m: float) -> None:
@@ -203,9 +208,10 @@ class GyroTriad:
         readings: list[GyroReading] = []
         if stamp > self.time_s:
             w, dw, f = self.beam_inputs(self.motion)
-            out = self.chain.advance(stamp, w, dw, f)
-            self._raw = (out.raw_t, out.raw_u[:, :, 0], out.raw_u[:, :, 1])
-            readings = self._readings(out)
+            outs, raw_t, raw_u = self.chain._advance_outs(stamp, w, dw, f)
+            self._raw = (raw_t, raw_u[:, :, 0], raw_u[:, :, 1])
+            if outs:
+                readings = self._readings_of(outs)
         else:
             self._raw = (np.zeros(0), np.zeros((3, 0)), np.zeros((3, 0)))
         self.time_s = max(stamp, self.time_s)
@@ -214,32 +220,56 @@ class GyroTriad:
         return readings
 
     def _readings(self, out) -> list[GyroReading]:
+        """Readings of a :class:`ChainOutput` (arrays over ODR instants)."""
+        return self._readings_of([(out.stamps[i], out.z_rel[i], out.drive_amplitude[i], out.sense_amplitude[i],
+                                   out.ready[i], out.adc_clipped[i], out.max_deflection[i])
+                                  for i in range(len(out.stamps))])
+
+    def _readings_of(self, outs) -> list[GyroReading]:
+        """Readings of the per-instant tuples of :meth:`SensorChain._advance_outs`."""
         readings = []
         cal = self.calibration
         limit = self.config.electronics.range_rad_s
-        true_rate = np.array(self.motion.angular_velocity, dtype=float)
+        true_rate = self.motion.angular_velocity
         defl_limit = self.config.electronics.small_deflection_limit
-        for i, stamp in enumerate(out.stamps):
-            rate, in_phase, quad = cal.rate_rad_s(out.z_rel[i])
+        # Calibration.rate_rad_s, inlined (same operations)
+        rotation = complex(math.cos(cal.demod_phase_rad), -math.sin(cal.demod_phase_rad))
+        sf = cal.scale_factor_m_per_rad_s
+        zro = cal.zero_rate_output_m
+        counters = self.counters
+        new = object.__new__
+        for stamp, z_rel, drive_amp, sense_amp, ready, adc_clipped, max_defl in outs:
+            z = z_rel * rotation
+            real = z.real
+            rate = (real - zro) / sf
+            in_phase = real / sf
+            quad = z.imag / sf
             rate = rate + self.bias.next()
-            saturated = (np.abs(rate) > limit) | out.adc_clipped[i]
-            rate = np.clip(rate, -limit, limit)
-            large = out.max_deflection[i] > defl_limit
-            if np.any(large & ~self._large_prev):
-                warnings.warn(f"tip deflection {out.max_deflection[i].max():.3g} L exceeds the "
+            rate_list = rate.tolist()
+            clip_list = adc_clipped.tolist()
+            sat_list = [abs(r) > limit or c for r, c in zip(rate_list, clip_list)]
+            saturated = np.array(sat_list)
+            if any(abs(r) > limit for r in rate_list):
+                rate = np.clip(rate, -limit, limit)
+            large_list = [d > defl_limit for d in max_defl.tolist()]
+            large = np.array(large_list)
+            if any(large_list) and any(a and not p for a, p in zip(large_list, self._large_prev.tolist())):
+                warnings.warn(f"tip deflection {max_defl.max():.3g} L exceeds the "
                               f"small-deflection limit {defl_limit} L (linear beam model)",
                               LargeDeflectionWarning, stacklevel=3)
             self._large_prev = large
-            self.counters["readings"] += 1
-            self.counters["saturations"] += int(saturated.sum())
-            self.counters["adc_clips"] += int(out.adc_clipped[i].sum())
-            self.counters["large_deflections"] += int(large.sum())
-            self.counters["drive_not_ready"] += int((~out.ready[i]).sum())
-            readings.append(GyroReading(
+            counters["readings"] += 1
+            counters["saturations"] += sum(sat_list)
+            counters["adc_clips"] += sum(clip_list)
+            counters["large_deflections"] += sum(large_list)
+            counters["drive_not_ready"] += len(ready) - sum(ready.tolist())
+            reading = new(GyroReading)          # frozen dataclass: fill its fields directly
+            reading.__dict__.update(
                 stamp_s=float(stamp), rate_rad_s=rate, in_phase=in_phase, quadrature=quad,
-                true_rate_rad_s=true_rate.copy(), drive_amplitude_m=out.drive_amplitude[i].copy(),
-                sense_amplitude_m=out.sense_amplitude[i].copy(), drive_ready=out.ready[i].copy(),
-                saturated=saturated, large_deflection=large))
+                true_rate_rad_s=true_rate.copy(), drive_amplitude_m=drive_amp.copy(),
+                sense_amplitude_m=sense_amp.copy(), drive_ready=ready.copy(),
+                saturated=saturated, large_deflection=large)
+            readings.append(reading)
         return readings
 
     def raw_tips(self) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
