@@ -13,6 +13,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from gyro_sim_ros.sensor.triad import GyroReading
+
 
 @dataclass(frozen=True)
 class NoiseConfig:
@@ -42,20 +44,6 @@ class SensorConfig:
         if name == "fast":
             return cls(output_rate_hz=2000.0)
         raise KeyError(name)
-
-
-@dataclass
-class GyroReading:
-    stamp_s: float
-    rate_rad_s: np.ndarray
-    in_phase: np.ndarray
-    quadrature: np.ndarray
-    true_rate_rad_s: np.ndarray
-    drive_amplitude_m: np.ndarray
-    sense_amplitude_m: np.ndarray
-    drive_ready: np.ndarray
-    saturated: np.ndarray
-    large_deflection: np.ndarray
 
 
 calibrations = []

@@ -733,22 +733,27 @@ def with_default_params(args: list[str]) -> list[str]:
     return [args[0], "--ros-args", "--params-file", path, "--"] + list(args[1:])
 
 
-def main(args=None) -> int:
-    args = with_default_params(sys.argv if args is None else list(args))
+def run_main(program: str, make_node, args, handled: tuple = (ValueError,), done=None) -> int:
+    """The Jazzy spin/shutdown idiom shared by this package's executables.
+
+    Initialises rclpy without its signal handlers (Ctrl-C/SIGTERM set a flag that the
+    spin loop checks between callbacks), spins the node from ``make_node()`` until the
+    flag or ``done(node)``, reports a ``handled`` error as ``program: Type: message``
+    with status 2, and always destroys the node and shuts down.
+    """
     rclpy.init(args=args, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     stop = StopFlag()
     node = None
     status = 0
     try:
-        node = GyroNode()
+        node = make_node()
         executor = make_executor()
         executor.add_node(node)
-        spin(executor, until=stop)
+        spin(executor, until=stop if done is None else (lambda: stop() or done(node)))
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except (GyroSimError, InvalidParameterValueException, InvalidParameterTypeException,
-            ParameterUninitializedException, ValueError) as exc:
-        print(f"gyro_node: {type(exc).__name__}: {exc}", file=sys.stderr)
+    except handled as exc:
+        print(f"{program}: {type(exc).__name__}: {exc}", file=sys.stderr)
         status = 2
     finally:
         if node is not None:
@@ -756,6 +761,12 @@ def main(args=None) -> int:
         rclpy.try_shutdown()
     return status
 
+
+def main(args=None) -> int:
+    args = with_default_params(sys.argv if args is None else list(args))
+    return run_main("gyro_node", GyroNode, args,
+                    (GyroSimError, InvalidParameterValueException, InvalidParameterTypeException,
+                     ParameterUninitializedException, ValueError))
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -30,10 +30,8 @@ import math
 import sys
 
 import numpy as np
-import rclpy
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from rclpy.task import Future
@@ -41,7 +39,7 @@ from sensor_msgs.msg import Imu
 
 from gyro_sim_ros.input_motion import STANDARD_GRAVITY_M_S2
 from gyro_sim_ros.ros.conversions import nanoseconds_to_stamp
-from gyro_sim_ros.ros.node import StopFlag, make_executor, spin
+from gyro_sim_ros.ros.node import run_main
 
 SCENARIOS = ("demo", "constant", "sequence")
 MESSAGE_TYPES = {"twist_stamped": TwistStamped, "twist": Twist, "imu": Imu,
@@ -196,26 +194,8 @@ def _set(vector, values) -> None:
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-    stop = StopFlag()
-    node = None
-    status = 0
-    try:
-        node = ScenarioPublisher()
-        executor = make_executor()
-        executor.add_node(node)
-        spin(executor, until=lambda: stop() or node.done.done())
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except ValueError as exc:
-        print(f"scenario_publisher: {exc}", file=sys.stderr)
-        status = 2
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return status
-
+    return run_main("scenario_publisher", ScenarioPublisher, args, (ValueError,),
+                    done=lambda node: node.done.done())
 
 if __name__ == "__main__":
     sys.exit(main())
