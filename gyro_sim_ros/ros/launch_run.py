@@ -9,7 +9,8 @@ What ``make run`` starts. Without ``ros2 launch`` this is the launch file:
   two runs on one host do not see each other) and
   ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``;
 * in this process a small listener prints, a few times a second, the true
-  and the emulated rate (mean of the imu/data_raw samples since the last line)
+  and the emulated rate (means over the imu/data_raw readings since the last line that
+  have a gyro/true_rate of the same stamp)
   per axis in deg/s, and the drive-loop / input status from /diagnostics;
 * Ctrl-C (SIGINT) or SIGTERM ends both children (SIGINT, then SIGTERM, then
   SIGKILL after a grace period) and exits 0; so does ``--duration`` expiring.
@@ -116,8 +117,10 @@ class Listener:
                    signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
         self.node = rclpy.create_node("gyro_run_listener", context=self.context)
         self.sum = [0.0, 0.0, 0.0]
+        self.true_sum = [0.0, 0.0, 0.0]
         self.n = 0
-        self.true = None
+        self.received = 0
+        self._unpaired: dict[str, dict[int, tuple[float, float, float]]] = {"imu": {}, "true": {}}
         self.status = "waiting for /diagnostics"
         q = QoSProfile(depth=100)
         self.node.create_subscription(Imu, "imu/data_raw", self._imu, q)
@@ -128,12 +131,30 @@ class Listener:
         self.executor.add_node(self.node)
 
     def _imu(self, m) -> None:
+        self.received += 1
         v = m.angular_velocity
-        self.sum = [self.sum[0] + v.x, self.sum[1] + v.y, self.sum[2] + v.z]
-        self.n += 1
+        self._pair("imu", m.header.stamp, (v.x, v.y, v.z))
 
     def _true(self, m) -> None:
-        self.true = (m.vector.x, m.vector.y, m.vector.z)
+        v = m.vector
+        self._pair("true", m.header.stamp, (v.x, v.y, v.z))
+
+    def _pair(self, kind: str, stamp, value: tuple[float, float, float]) -> None:
+        """Average emulated and true rates over the same stamps (the two topics arrive
+        with different delays, so averaging each over wall-clock windows would show a lag)."""
+        key = stamp.sec * 1_000_000_000 + stamp.nanosec
+        other = self._unpaired["true" if kind == "imu" else "imu"]
+        match = other.pop(key, None)
+        if match is None:
+            mine = self._unpaired[kind]
+            mine[key] = value
+            if len(mine) > 5000:
+                mine.pop(next(iter(mine)))
+            return
+        emulated, true = (value, match) if kind == "imu" else (match, value)
+        self.sum = [a + b for a, b in zip(self.sum, emulated)]
+        self.true_sum = [a + b for a, b in zip(self.true_sum, true)]
+        self.n += 1
 
     def _diag(self, m) -> None:
         parts = []
@@ -150,13 +171,14 @@ class Listener:
 
     def line(self) -> str:
         fmt = lambda v: "(" + ", ".join(f"{c * RAD2DEG:+8.3f}" for c in v) + ")"  # noqa: E731
-        if self.n == 0 or self.true is None:
+        if self.n == 0:
             return f"waiting for output ... [{self.status}]"
         mean = [c / self.n for c in self.sum]
-        rate_hz = self.n
-        self.sum, self.n = [0.0, 0.0, 0.0], 0
-        return (f"true {fmt(self.true)} deg/s  emulated {fmt(mean)} deg/s  "
-                f"({rate_hz} msgs)  [{self.status}]")
+        true_mean = [c / self.n for c in self.true_sum]
+        received = self.received
+        self.sum, self.true_sum, self.n, self.received = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], 0, 0
+        return (f"true {fmt(true_mean)} deg/s  emulated {fmt(mean)} deg/s  "
+                f"({received} msgs)  [{self.status}]")
 
     def close(self) -> None:
         try:
