@@ -13,11 +13,14 @@ Three ways to the same operator, chosen per step:
 - the matrix exponential (``propagation.augmented_states``) when A is defective.
 
 ``OperatorCache`` keys operators by the inputs that set A (omega, omega', f_D).
+The closed form runs as a numba kernel (``kernels.py``) when numba is installed and
+GYRO_SIM_NO_NUMBA is not 1; the numpy code (``_closed_form_numpy``) is the reference.
 """
 
 from __future__ import annotations
 
 import math
+import os
 from collections import OrderedDict
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -51,6 +54,33 @@ _FIXED_POINT_MIN, _FIXED_POINT_MAX = 5, 5
 _OSCILLATORY = 0.1           # Im(mu) of every root at least this (scaled): real system, paired
 _CONDITION_FAST = 1e3        # eigenvalue condition number above which the eig path is used
 
+# Numba kernels (``kernels.py``) for the closed form and the half-operator propagation:
+# imported on first use (numba's import is slow; nothing compiles before a first call).
+# GYRO_SIM_NO_NUMBA=1 in the environment, or a missing numba, keeps the numpy code,
+# which stays the reference; ``use_numba`` arguments override per call (tests).
+_KERNELS: object = None          # None: not resolved yet; False: numpy path
+_NO_CONSERVATIVE = np.zeros(1, dtype=bool)
+
+
+def _kernel_module(use_numba: bool | None = None):
+    """The kernels module, or False for the numpy path (``use_numba`` None: the default)."""
+    global _KERNELS
+    if use_numba is None:
+        if _KERNELS is None:
+            _KERNELS = False
+            if os.environ.get("GYRO_SIM_NO_NUMBA", "").strip().lower() not in ("1", "true", "yes"):
+                try:
+                    from gyro_sim_ros.physics import kernels
+                except ImportError:
+                    pass
+                else:
+                    _KERNELS = kernels
+        return _KERNELS
+    if not use_numba:
+        return False
+    from gyro_sim_ros.physics import kernels   # ImportError if numba is missing
+    return kernels
+
 
 class _HalfOperator:
     """Eigen-solution of a bank whose A has complex-conjugate eigenpairs only.
@@ -60,7 +90,8 @@ class _HalfOperator:
     ``inverse_t`` (B, s, m); y = 2 Re(vectors @ eta) for a real state.
     """
 
-    __slots__ = ("rates", "vectors", "inverse_t", "tip_vectors", "neg_inv_rates", "min_rate")
+    __slots__ = ("rates", "vectors", "inverse_t", "tip_vectors", "neg_inv_rates", "min_rate", "packed")
+    _FIELDS = frozenset(("rates", "vectors", "inverse_t", "tip_vectors", "neg_inv_rates"))
 
     def __init__(self, rates, vectors, inverse_t, tip_vectors) -> None:
         self.rates = rates
@@ -69,11 +100,61 @@ class _HalfOperator:
         self.tip_vectors = tip_vectors
         self.neg_inv_rates = -1.0 / rates
         self.min_rate = float(np.abs(rates).min())
+        self.packed = None
+
+    def __getattr__(self, name: str):
+        """The array fields of a kernel-built operator: views of ``packed``, made on first use."""
+        packed = object.__getattribute__(self, "packed") if name != "packed" else None
+        if packed is None or name not in _HalfOperator._FIELDS:
+            raise AttributeError(name)
+        size = (packed.shape[1] - 4) // 2
+        self.vectors = packed[:, :size]
+        self.inverse_t = packed[:, size:2 * size]
+        self.tip_vectors = packed[:, 2 * size:2 * size + 2]
+        self.rates = packed[:, 2 * size + 2]
+        self.neg_inv_rates = packed[:, 2 * size + 3]
+        return object.__getattribute__(self, name)
+
+    def packed_form(self) -> np.ndarray:
+        """The operator as one (B, 2 s + 4, m) buffer (the kernels' layout, see kernels.py)."""
+        if self.packed is None:
+            self.packed = np.concatenate([self.vectors, self.inverse_t, self.tip_vectors,
+                                          self.rates[:, None, :], self.neg_inv_rates[:, None, :]], axis=1)
+        return self.packed
 
 
 def _closed_form_operator(linear: _LinearMap, coeffs: np.ndarray,
-                          conservative: np.ndarray | None) -> _HalfOperator | None:
+                          conservative: np.ndarray | None,
+                          use_numba: bool | None = None) -> _HalfOperator | None:
     """Half operator of a decoupled bank from its block coefficients, or None (use eig).
+
+    Through the numba kernel when available (``use_numba`` None: unless
+    GYRO_SIM_NO_NUMBA=1), else :func:`_closed_form_numpy`; same result to rounding.
+    """
+    kernels = _kernel_module(use_numba)
+    if not kernels or _FIXED_POINT_MIN != _FIXED_POINT_MAX or _FIXED_POINT_MIN < 2:   # kernel: fixed count
+        return _closed_form_numpy(linear, coeffs, conservative)
+    if coeffs.shape[0] * linear.half > _MAX_LANES:
+        return None
+    if conservative is None:
+        ok, min_rate, packed = kernels.closed_form_operator(coeffs, linear.scales, linear.blocks,
+                                                            linear.tip_output, _NO_CONSERVATIVE, False)
+    else:
+        ok, min_rate, packed = kernels.closed_form_operator(coeffs, linear.scales, linear.blocks,
+                                                            linear.tip_output, conservative, True)
+    if not ok:
+        return None
+    # one buffer (B, 2 s + 4, m): vectors, inverse_t, tip_vectors, rates, -1 / rates (views of
+    # it made on first access: the kernel path reads ``packed`` only)
+    operator = _HalfOperator.__new__(_HalfOperator)
+    operator.packed = packed
+    operator.min_rate = min_rate
+    return operator
+
+
+def _closed_form_numpy(linear: _LinearMap, coeffs: np.ndarray,
+                       conservative: np.ndarray | None) -> _HalfOperator | None:
+    """:func:`_closed_form_operator` in numpy (the reference, and the path without numba).
 
     Works on "lanes" l = (beam, block, branch), flattened, so every operation is on
     contiguous complex vectors (numpy call overhead dominates at this size).
@@ -274,7 +355,8 @@ class OperatorCache:
 
     def _get(self, w: np.ndarray, dw: np.ndarray, spring: np.ndarray,
              coeffs: np.ndarray | None = None) -> BankOperator | _HalfOperator:
-        key = w.tobytes() + dw.tobytes() + spring.tobytes()
+        spring_bytes = spring.tobytes()
+        key = w.tobytes() + dw.tobytes() + spring_bytes
         operator = self._entries.get(key)
         if operator is not None:
             self.hits += 1
@@ -287,7 +369,9 @@ class OperatorCache:
             conservative = dw[:, 0] == 0.0
             if not conservative.any():
                 conservative = None
-        if self.fast and form.mode_blocks is not None and not spring.any():
+        # all-zero bytes: no spring (cheap); else ask numpy (-0.0 counts as no spring too)
+        no_spring = spring_bytes.count(0) == len(spring_bytes) or not spring.any()
+        if self.fast and form.mode_blocks is not None and no_spring:
             if coeffs is None:
                 phi = _features(w, dw, np.zeros((w.shape[0], 2)), np.zeros_like(w), np.zeros((w.shape[0], 2)))
                 coeffs = np.einsum("bf,fm->bm", phi, form.linear.matrix[:, :form.linear.n_coeffs])

@@ -13,7 +13,9 @@ Usually evaluated in the harmonic-coefficient form eta(tau) = e^{lambda tau} A +
 + P e^{i w tau} + N e^{-i w tau} (one exponential per sample and mode); through
 exprel when an eigenvalue is near 0 or +-i omega_d (an undamped resonance), so no
 step length and no drive frequency is special; through the exponential of the
-system augmented with the drive oscillator when A is defective.
+system augmented with the drive oscillator when A is defective. The streaming
+half-operator form (``_propagate_half``) runs as a numba kernel (``kernels.py``) when
+available; ``_propagate_half_numpy`` is the reference and the near-resonant path.
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ import numpy as np
 from scipy.linalg import expm
 
 from gyro_sim_ros.physics.first_order import FirstOrderForm
-from gyro_sim_ros.physics.operators import BankOperator, _HalfOperator
+from gyro_sim_ros.physics.operators import BankOperator, _HalfOperator, _kernel_module
 
 _EXPREL_SWITCH = 1e-3          # |z| below which exprel uses its series
 
@@ -139,15 +141,48 @@ def _grid_exp(rates: np.ndarray, first: float, spacing: float, count: int) -> np
     return table.reshape(rates.shape[0], outer * inner, rates.shape[1])[:, :count]
 
 
+_NO_OFFSETS = np.zeros(0)
+_NO_CARRIER = np.zeros((0, 0), dtype=complex)
+
+
 def _propagate_half(operator: _HalfOperator, states: np.ndarray, b: np.ndarray, g: np.ndarray,
                     omega: np.ndarray, phase0: np.ndarray, duration: float,
-                    offsets: np.ndarray | None, grid: tuple[float, float, int] | None
+                    offsets: np.ndarray | None, grid: tuple[float, float, int] | None,
+                    use_numba: bool | None = None
                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """:func:`propagate` for a :class:`_HalfOperator` (conjugate modes implied: y = 2 Re).
 
     Returns tips (B, K, 2), end states (B, s) and, on a ``grid`` (first, spacing,
     count) of offsets, the drive carrier exp(i (phase0 + omega tau_j)) (B, K).
+    The harmonic-coefficient form runs in the numba kernel when available
+    (``use_numba`` None: unless GYRO_SIM_NO_NUMBA=1); near-resonant steps, and
+    everything without numba, take :func:`_propagate_half_numpy`.
     """
+    kernels = _kernel_module(use_numba)
+    if kernels:
+        packed = operator.packed if operator.packed is not None else operator.packed_form()
+        if grid is None:
+            ok, tips, new_states = kernels.propagate_half(
+                packed, operator.min_rate, states, b, g, omega, phase0, float(duration),
+                offsets, False, 0.0, 0.0, 0, _REGULAR, _NO_CARRIER)
+            if ok:
+                return tips, new_states, None
+        else:
+            samples = int(grid[2])
+            carrier = np.empty((states.shape[0], samples), dtype=complex)
+            ok, tips, new_states = kernels.propagate_half(
+                packed, operator.min_rate, states, b, g, omega, phase0, float(duration),
+                _NO_OFFSETS, True, float(grid[0]), float(grid[1]), samples, _REGULAR, carrier)
+            if ok:
+                return tips, new_states, carrier
+    return _propagate_half_numpy(operator, states, b, g, omega, phase0, duration, offsets, grid)
+
+
+def _propagate_half_numpy(operator: _HalfOperator, states: np.ndarray, b: np.ndarray, g: np.ndarray,
+                          omega: np.ndarray, phase0: np.ndarray, duration: float,
+                          offsets: np.ndarray | None, grid: tuple[float, float, int] | None
+                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """:func:`_propagate_half` in numpy (the reference, and the path without numba)."""
     lam = operator.rates                                                  # (B, m)
     count, half = lam.shape
     inverse_t = operator.inverse_t
