@@ -108,6 +108,10 @@ def main() -> None:
     omega = float(natural_frequencies_rad_s(TABLE3, 1)[0])
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"python {platform.python_version()}, numpy {np.__version__}; modes/direction {args.modes}")
+    start = time.perf_counter()
+    warm_edges, warm_tracks = scenario(0.01, 3)
+    bench_streaming(model, warm_edges, warm_tracks, omega, True)      # JIT cache load / compile
+    print(f"one-off kernel load before timing: {time.perf_counter() - start:.2f} s")
     print(f"{'path':34s} {'sim s / wall s':>15s}")
     results = {}
     for beams in (1, 3):
