@@ -22,11 +22,17 @@ The sense phasor is referred to the measured drive displacement phasor,
 Z_rel = Z_sense conj(Z_ref) / |Z_ref| (Z_ref: the drive I/Q through the same
 low-pass as the sense I/Q, so both have the same group delay), so the demodulation reference is the
 drive pick-off (as in a real gyro), independent of the NCO-to-resonator phase.
+
+Steps 2.-4. run in one numba kernel per sub-step (``gyro_sim_ros.sensor.kernels``, the same
+operations sample by sample; the random draws stay here, same Generator calls in the same
+order); the numpy code below is kept as the fallback (numba missing, GYRO_SIM_NO_NUMBA=1,
+or ``SensorChain.use_numba = False`` before the first step). The two paths agree to rounding.
 """
 
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 from scipy.signal import butter, sosfilt
@@ -56,6 +62,30 @@ def _filter_rows(sos: np.ndarray, x: np.ndarray, zi: np.ndarray) -> np.ndarray:
 
 def _wrap(angle: np.ndarray) -> np.ndarray:
     return (angle + math.pi) % _TWO_PI - math.pi
+
+
+_KERNELS = None   # None: not resolved yet; False: numpy path; else gyro_sim_ros.sensor.kernels
+
+
+def _kernel_module(use_numba: bool | None = None):
+    """The sensor kernels module, or False for the numpy path (``use_numba`` None: the default,
+    numba unless it is missing or GYRO_SIM_NO_NUMBA=1; imported lazily, on the first sub-step)."""
+    global _KERNELS
+    if use_numba is None:
+        if _KERNELS is None:
+            _KERNELS = False
+            if os.environ.get("GYRO_SIM_NO_NUMBA", "").strip().lower() not in ("1", "true", "yes"):
+                try:
+                    from gyro_sim_ros.sensor import kernels
+                except ImportError:
+                    pass
+                else:
+                    _KERNELS = kernels
+        return _KERNELS
+    if not use_numba:
+        return False
+    from gyro_sim_ros.sensor import kernels   # ImportError if numba is missing
+    return kernels
 
 
 _MODEL_CACHE: dict = {}
@@ -170,6 +200,12 @@ class SensorChain:
         self._full_scale_min = float(np.min(full_scale))
         self._scale_h = None                        # h of the cached thermomechanical force scales
         self._scales = None
+        self.use_numba = None                       # None: default dispatch; False/True: force a path
+        self._kernels = None                        # resolved on the first sub-step
+        self._params = None                         # scalar parameters of the kernel path
+        self._no_noise = np.zeros((0, 0, 2))
+        self._z_state = self._z_views = None        # kernel path: state arrays and their row views
+        self._drive_state = self._drive_views = None
 
     def advance(self, end_s: float, angular_velocity: np.ndarray, angular_acceleration: np.ndarray,
                 specific_force: np.ndarray, collect_raw: bool = True) -> ChainOutput:
@@ -239,7 +275,11 @@ class SensorChain:
         first_index = self.raw_index
         k = max(last - first_index, 0)
         self.raw_index = first_index + k
-        times = origin + np.arange(first_index, first_index + k) * spacing
+        kernels = self._kernels
+        if kernels is None:
+            kernels = self._kernels = _kernel_module(self.use_numba)
+        if not kernels:
+            times = origin + np.arange(first_index, first_index + k) * spacing
         first_offset = max(origin + first_index * spacing - start, 0.0)
         # forces: drive + thermomechanical
         if self.thermal_on and h > 0:
@@ -259,6 +299,8 @@ class SensorChain:
         self.theta = np.mod(self.theta + self.omega * h, _TWO_PI)
         self.time_s = end_s
         self.steps += 1
+        if kernels:
+            return self._substep_kernel(kernels, h, end_s, first_index, tips, carrier)
         # pick-off, ADC
         if self.pickoff_sigma > 0 and tips.size:
             measured = self.rng.standard_normal(tips.shape)
@@ -355,6 +397,74 @@ class SensorChain:
                 self.z_sense, self.z_ref = zsr[0], zsr[1]
                 self.z_drive = drive2[0, :, -1] + 1j * drive2[1, :, -1]
         self._loop_update(h, amplitude_d)
+        return outs, times, measured
+
+    def _kernel_params(self, kernels) -> np.ndarray:
+        """Scalar parameters of ``kernels.substep_outputs`` (built on the first kernel sub-step)."""
+        params = self._params
+        if params is None:
+            drv = self.config.drive
+            lsb = (1.0, 1.0) if self.adc_lsb is None else tuple(float(v) for v in self.adc_lsb)
+            values = {
+                kernels.P_SIGMA: self.pickoff_sigma, kernels.P_FS2: self.adc_full_scale[0],
+                kernels.P_FS3: self.adc_full_scale[1], kernels.P_LSB2: lsb[0], kernels.P_LSB3: lsb[1],
+                kernels.P_QUANTISE: float(self.adc_lsb is not None), kernels.P_LENGTH: self.length_m,
+                kernels.P_ORIGIN: self.origin_s, kernels.P_SPACING: self.raw_spacing_s,
+                kernels.P_ODR_PERIOD: self.odr_period_s, kernels.P_CLOSED: float(self.closed_loop),
+                kernels.P_SETPOINT: drv.amplitude_setpoint_m, kernels.P_AGC_KI: self.agc_ki,
+                kernels.P_AGC_KP: self.agc_kp, kernels.P_PLL_KI: self.pll_ki, kernels.P_PLL_KP: self.pll_kp,
+                kernels.P_U_MAX: drv.max_force_factor, kernels.P_FORCE_NOMINAL: self.force_nominal,
+                kernels.P_OMEGA_NOMINAL: self.omega_nominal,
+                kernels.P_PULL: drv.pull_range * self.omega_nominal,
+                kernels.P_TOL_A: drv.ready_amplitude_tolerance, kernels.P_TOL_P: drv.ready_phase_tolerance_rad,
+                kernels.P_READY_COUNT: drv.ready_count}
+            params = np.zeros(kernels.N_PARAMS)
+            for index, value in values.items():
+                params[index] = value
+            self._params = params
+        return params
+
+    def _substep_kernel(self, kernels, h: float, end_s: float, first_index: int, tips: np.ndarray,
+                        carrier: np.ndarray):
+        """Steps 2.-4. and the ODR outputs of :meth:`_substep` in one kernel call (same operations)."""
+        params = self._kernel_params(kernels)
+        if self.pickoff_sigma > 0 and tips.size:
+            noise = self.rng.standard_normal(tips.shape)       # the draw of the numpy path
+        else:
+            noise = self._no_noise
+        views = self._z_views                  # state arrays the kernel made (rebuilt if replaced)
+        if (views is None or self.z_sense is not views[0] or self.z_drive is not views[1]
+                or self.z_ref is not views[2]):
+            self._z_state = np.array([self.z_sense, self.z_drive, self.z_ref], dtype=complex)
+        views = self._drive_views
+        if (views is None or self.phase_error is not views[0] or self.agc_integral is not views[1]
+                or self.pll_integral is not views[2] or self.force is not views[3]
+                or self.omega is not views[4] or self._last_amplitude is not views[5]):
+            self._drive_state = np.array([self.phase_error, self.agc_integral, self.pll_integral,
+                                          self.force, self.omega, self._last_amplitude], dtype=float)
+        b = self.count
+        pending_defl = np.zeros(b) if self._pending_defl is None else self._pending_defl
+        pending_clip = np.zeros(b, bool) if self._pending_clip is None else self._pending_clip
+        (times, measured, stamps, z, amp, defl, clip, ready_out, drive, run,
+         ready) = kernels.substep_outputs(params, first_index, self.odr_index, end_s, h, tips, noise, carrier,
+                                          self.sos_sense, self.zi_sense, self.sos_drive, self.zi_drive,
+                                          self._z_state, pending_defl, pending_clip, self.ready,
+                                          self._drive_state, self.ready_run)
+        stamp_list = stamps.tolist()
+        n = len(stamp_list)
+        self.odr_index += n
+        outs = [(stamp_list[r], z[r, 3], amp[r, 0], amp[r, 1], ready_out[r], clip[r], defl[r])
+                for r in range(n)]
+        # the new state: fresh arrays (rows of the kernel outputs), never modified in place
+        self._pending_defl, self._pending_clip = defl[n], clip[n]
+        state = z[n, :3]
+        self._z_state = state
+        self.z_sense, self.z_drive, self.z_ref = self._z_views = (state[0], state[1], state[2])
+        self._drive_state = drive
+        (self.phase_error, self.agc_integral, self.pll_integral, self.force, self.omega,
+         self._last_amplitude) = self._drive_views = (drive[0], drive[1], drive[2], drive[3], drive[4], drive[5])
+        self.ready_run = run
+        self.ready = ready
         return outs, times, measured
 
     def _loop_update(self, h: float, amplitude: np.ndarray | None = None) -> None:
