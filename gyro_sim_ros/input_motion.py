@@ -101,7 +101,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gyro_sim_ros.errors import InputError, ParameterError
-from gyro_sim_ros.physics.motion import BaseMotion
+from gyro_sim_ros.physics.motion import BaseMotion, cross3
 from gyro_sim_ros.physics.validation import finite_vector, real_scalar
 
 STANDARD_GRAVITY_M_S2 = 9.80665
@@ -218,6 +218,7 @@ class Mounting:
         q.setflags(write=False)
         object.__setattr__(self, "rotation", q)
         object.__setattr__(self, "lever_arm_m", r)
+        object.__setattr__(self, "is_identity", bool(np.all(q == (0.0, 0.0, 0.0, 1.0)) and not np.any(r)))
         matrix = quaternion_to_matrix(q)
         matrix.setflags(write=False)
         object.__setattr__(self, "_matrix", matrix)
@@ -243,12 +244,14 @@ class Mounting:
         :attr:`~BaseMotion.specific_force` is ``R^T (f_O + omega_dot x r +
         omega x (omega x r))``.
         """
+        if self.is_identity:
+            return motion
         rt = self.matrix.T
         r = self.lever_arm_m
         w, w_dot = motion.angular_velocity, motion.angular_acceleration
         return BaseMotion(
-            velocity=rt @ (motion.velocity + np.cross(w, r)),
-            acceleration=rt @ (motion.acceleration + np.cross(w_dot, r)),
+            velocity=rt @ (motion.velocity + cross3(w, r)),
+            acceleration=rt @ (motion.acceleration + cross3(w_dot, r)),
             angular_velocity=rt @ w,
             angular_acceleration=rt @ w_dot,
             gravity=rt @ motion.gravity,

@@ -19,6 +19,12 @@ from gyro_sim_ros.physics.validation import finite_vector
 _ZERO3 = (0.0, 0.0, 0.0)
 
 
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b for two 3-vectors (np.cross costs ~20 us a call at this size)."""
+    (a1, a2, a3), (b1, b2, b3) = (v.tolist() if isinstance(v, np.ndarray) else v for v in (a, b))
+    return np.array([a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1])
+
+
 @dataclass(frozen=True, eq=False)
 class BaseMotion:
     """Base motion at one instant (all vectors are moving-frame components, SI).
@@ -53,8 +59,7 @@ class BaseMotion:
     @property
     def origin_acceleration(self) -> np.ndarray:
         """Acceleration of the base origin, dV/dt + omega x V [m/s^2] (R1 of Eq. 16)."""
-        (w1, w2, w3), (v1, v2, v3) = self.angular_velocity.tolist(), self.velocity.tolist()
-        return self.acceleration + np.array([w2 * v3 - w3 * v2, w3 * v1 - w1 * v3, w1 * v2 - w2 * v1])
+        return self.acceleration + cross3(self.angular_velocity, self.velocity)
 
     @property
     def specific_force(self) -> np.ndarray:

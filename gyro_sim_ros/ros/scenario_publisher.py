@@ -38,6 +38,7 @@ from rclpy.task import Future
 from sensor_msgs.msg import Imu
 
 from gyro_sim_ros.input_motion import STANDARD_GRAVITY_M_S2
+from gyro_sim_ros.physics.motion import cross3
 from gyro_sim_ros.ros.conversions import nanoseconds_to_stamp
 from gyro_sim_ros.ros.node import run_main
 
@@ -158,7 +159,7 @@ class ScenarioPublisher(Node):
             msg.header.stamp, msg.header.frame_id = stamp, self.frame_id
             msg.orientation_covariance[0] = -1.0
             _set(msg.angular_velocity, w)
-            force = np.cross(w, v) + np.array([0.0, 0.0, STANDARD_GRAVITY_M_S2])
+            force = cross3(w, v) + np.array([0.0, 0.0, STANDARD_GRAVITY_M_S2])
             _set(msg.linear_acceleration, force)
         else:
             msg = Odometry()
