@@ -20,14 +20,19 @@ GYRO_SIM_NO_NUMBA is not 1; the numpy code (``_closed_form_numpy``) is the refer
 from __future__ import annotations
 
 import math
-import os
 from collections import OrderedDict
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from gyro_sim_ros.physics.first_order import _MAX_LANES, FirstOrderForm, _features, _LinearMap
+from gyro_sim_ros.physics.acceleration import resolve_kernels
+from gyro_sim_ros.physics.first_order import (
+    _MAX_LANES,
+    FirstOrderForm,
+    _features,
+    _LinearMap,
+)
 
 if TYPE_CHECKING:
     from gyro_sim_ros.physics.engine import StepInputs
@@ -65,21 +70,8 @@ _NO_CONSERVATIVE = np.zeros(1, dtype=bool)
 def _kernel_module(use_numba: bool | None = None):
     """The kernels module, or False for the numpy path (``use_numba`` None: the default)."""
     global _KERNELS
-    if use_numba is None:
-        if _KERNELS is None:
-            _KERNELS = False
-            if os.environ.get("GYRO_SIM_NO_NUMBA", "").strip().lower() not in ("1", "true", "yes"):
-                try:
-                    from gyro_sim_ros.physics import kernels
-                except ImportError:
-                    pass
-                else:
-                    _KERNELS = kernels
-        return _KERNELS
-    if not use_numba:
-        return False
-    from gyro_sim_ros.physics import kernels   # ImportError if numba is missing
-    return kernels
+    module, _KERNELS = resolve_kernels(_KERNELS, "gyro_sim_ros.physics.kernels", use_numba)
+    return module
 
 
 class _HalfOperator:

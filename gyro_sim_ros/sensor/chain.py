@@ -32,7 +32,6 @@ or ``SensorChain.use_numba = False`` before the first step). The two paths agree
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
 from scipy.signal import butter, sosfilt
@@ -42,6 +41,7 @@ try:                                   # the compiled kernel of scipy.signal.sos
 except ImportError:                    # pragma: no cover - other scipy layouts
     _sosfilt_kernel = None
 
+from gyro_sim_ros.physics.acceleration import resolve_kernels
 from gyro_sim_ros.physics.engine import BeamBank
 from gyro_sim_ros.physics.equations import BeamModel
 from gyro_sim_ros.sensor.config import K_BOLTZMANN, SensorConfig
@@ -71,21 +71,8 @@ def _kernel_module(use_numba: bool | None = None):
     """The sensor kernels module, or False for the numpy path (``use_numba`` None: the default,
     numba unless it is missing or GYRO_SIM_NO_NUMBA=1; imported lazily, on the first sub-step)."""
     global _KERNELS
-    if use_numba is None:
-        if _KERNELS is None:
-            _KERNELS = False
-            if os.environ.get("GYRO_SIM_NO_NUMBA", "").strip().lower() not in ("1", "true", "yes"):
-                try:
-                    from gyro_sim_ros.sensor import kernels
-                except ImportError:
-                    pass
-                else:
-                    _KERNELS = kernels
-        return _KERNELS
-    if not use_numba:
-        return False
-    from gyro_sim_ros.sensor import kernels   # ImportError if numba is missing
-    return kernels
+    module, _KERNELS = resolve_kernels(_KERNELS, "gyro_sim_ros.sensor.kernels", use_numba)
+    return module
 
 
 _MODEL_CACHE: dict = {}
