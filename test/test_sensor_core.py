@@ -19,15 +19,6 @@ def cal():
     return calibrate(SensorConfig())
 
 
-def run(triad, motion, duration_s, step_s=1e-3):
-    out = []
-    t = triad.time_s
-    for _ in range(int(round(duration_s / step_s))):
-        t += step_s
-        out += triad.update(t, motion)
-    return out
-
-
 def test_calibration_fast_physical_and_cached(cal):
     assert cal.lock_time_s < 0.5
     # Coriolis SF of the split device ~ A / (2 pi split) for split >> f/(2Q)
@@ -63,9 +54,9 @@ def test_demodulated_rate_linear_in_small_omega1_and_quadrature_orthogonal():
 
 def test_saturation_at_range(cal):
     triad = GyroTriad(QUIET, seed=0, calibration=cal)
-    run(triad, BaseMotion(), 0.15)
+    triad.hold(BaseMotion(), 0.15)
     limit = QUIET.electronics.range_rad_s
-    out = run(triad, BaseMotion(angular_velocity=(1.3 * limit, 0.5 * limit, 0.0)), 0.2)
+    out = triad.hold(BaseMotion(angular_velocity=(1.3 * limit, 0.5 * limit, 0.0)), 0.2)
     last = out[-1]
     assert last.saturated[0] and not last.saturated[1] and not last.saturated[2]
     assert last.rate_rad_s[0] == pytest.approx(limit)
@@ -77,7 +68,7 @@ def test_seeds_reproduce_bit_for_bit_and_differ(cal):
     config = SensorConfig()
     def record(seed):
         triad = GyroTriad(config, seed=seed, calibration=cal)
-        out = run(triad, BaseMotion(angular_velocity=(0.1, 0.0, -0.1)), 0.05)
+        out = triad.hold(BaseMotion(angular_velocity=(0.1, 0.0, -0.1)), 0.05)
         raw = triad.raw_tips()[0][1]
         return np.array([o.rate_rad_s for o in out]), raw
     a, ra = record(3)
@@ -92,8 +83,8 @@ def test_triad_measures_rate_about_arbitrary_axis(cal):
     triad = GyroTriad(config, seed=11, calibration=cal)
     axis = np.array([1.0, 2.0, -2.0]) / 3.0
     truth = 0.8 * axis
-    run(triad, BaseMotion(), 0.15)                      # power-on, drive lock
-    out = run(triad, BaseMotion(angular_velocity=truth), 0.5)
+    triad.hold(BaseMotion(), 0.15)                      # power-on, drive lock
+    out = triad.hold(BaseMotion(angular_velocity=truth), 0.5)
     assert all(o.drive_ready.all() for o in out[-300:])
     rates = np.array([o.rate_rad_s for o in out[-300:]])
     assert np.allclose(out[-1].true_rate_rad_s, truth)
@@ -183,7 +174,7 @@ def test_large_deflection_warns_and_counts():
     triad = GyroTriad(config, calibration=cal)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        out = run(triad, BaseMotion(), 0.3)
+        out = triad.hold(BaseMotion(), 0.3)
     assert any(issubclass(w.category, LargeDeflectionWarning) for w in caught)
     assert out[-1].large_deflection.all() and triad.counters["large_deflections"] > 0
 

@@ -21,15 +21,6 @@ from gyro_sim_ros.sensor.triad import GyroTriad, gauss_markov_sigma_rad_s
 G = 9.80665
 
 
-def _run(triad: GyroTriad, motion: BaseMotion, duration_s: float, step_s: float = 1e-3) -> list:
-    out = []
-    t = triad.time_s
-    for _ in range(int(round(duration_s / step_s))):
-        t += step_s
-        out += triad.update(t, motion)
-    return out
-
-
 def bandwidth(config: SensorConfig, cal: Calibration, freqs_hz=None, amplitude_rad_s: float = 0.5,
               step_s: float = 2.5e-4) -> dict:
     """Sine-sweep gain |out/in| and phase of the in-phase channel of one noise-free beam."""
@@ -72,8 +63,8 @@ def allan(config: SensorConfig, cal: Calibration, record_s: float, seed: int = 0
     """Zero-rate record of the triad (all configured noise) and its Allan deviation (allantools)."""
     import allantools
     triad = GyroTriad(config, seed=seed, calibration=cal)
-    _run(triad, BaseMotion(), 0.2)
-    rates = np.array([o.rate_rad_s for o in _run(triad, BaseMotion(), record_s)])
+    triad.hold(BaseMotion(), 0.2)
+    rates = np.array([o.rate_rad_s for o in triad.hold(BaseMotion(), record_s)])
     rate_hz = config.electronics.output_rate_hz
     taus = np.logspace(math.log10(2.0 / rate_hz), math.log10(record_s / 5), 30)
     curves = []
@@ -112,18 +103,23 @@ def bias_model_allan(config: SensorConfig, hours: float = 6.0, dt_s: float = 0.1
     return {"taus_s": tau_out, "adev_rad_s": ad, "bias_instability_deg_h": rad_s_to_deg_h(ad.max()) / 0.664}
 
 
+def _settled_triad(config: SensorConfig, cal: Calibration) -> tuple[GyroTriad, np.ndarray]:
+    """A triad powered on at rest until its drive locks, and its zero-rate output (3,)."""
+    triad = GyroTriad(config, calibration=cal)
+    triad.hold(BaseMotion(), 0.15)
+    return triad, np.mean([o.rate_rad_s for o in triad.hold(BaseMotion(), 0.03)], axis=0)
+
+
 def cross_axis(config: SensorConfig, cal: Calibration, rate_rad_s: float = 1.0, settle_s: float = 0.3) -> np.ndarray:
     """Output matrix S[i, j] = d out_i / d omega_j (noise-free triad); cross-axis = off-diagonal."""
     quiet = config.replace(noise=NoiseConfig.none())
     matrix = np.zeros((3, 3))
     for j in range(3):
-        triad = GyroTriad(quiet, calibration=cal)
-        _run(triad, BaseMotion(), 0.15)
-        base = np.mean([o.rate_rad_s for o in _run(triad, BaseMotion(), 0.03)], axis=0)
+        triad, base = _settled_triad(quiet, cal)
         w = np.zeros(3)
         w[j] = rate_rad_s
-        _run(triad, BaseMotion(angular_velocity=w), settle_s)
-        out = np.mean([o.rate_rad_s for o in _run(triad, BaseMotion(angular_velocity=w), 0.05)], axis=0)
+        triad.hold(BaseMotion(angular_velocity=w), settle_s)
+        out = np.mean([o.rate_rad_s for o in triad.hold(BaseMotion(angular_velocity=w), 0.05)], axis=0)
         matrix[:, j] = (out - base) / rate_rad_s
     return matrix
 
@@ -133,12 +129,10 @@ def g_sensitivity(config: SensorConfig, cal: Calibration, settle_s: float = 0.3)
     quiet = config.replace(noise=NoiseConfig.none())
     steady, peak = np.zeros((3, 3)), np.zeros((3, 3))
     for j in range(3):
-        triad = GyroTriad(quiet, calibration=cal)
-        _run(triad, BaseMotion(), 0.15)
-        base = np.mean([o.rate_rad_s for o in _run(triad, BaseMotion(), 0.03)], axis=0)
+        triad, base = _settled_triad(quiet, cal)
         acc = np.zeros(3)
         acc[j] = G
-        rates = np.array([o.rate_rad_s for o in _run(triad, BaseMotion(acceleration=acc), settle_s + 0.05)])
+        rates = np.array([o.rate_rad_s for o in triad.hold(BaseMotion(acceleration=acc), settle_s + 0.05)])
         steady[:, j] = (rates[-50:].mean(axis=0) - base) / G
         peak[:, j] = np.max(np.abs(rates - base), axis=0) / G
     return {"steady_rad_s_per_m_s2": steady, "peak_rad_s_per_m_s2": peak}
@@ -170,7 +164,7 @@ def v_cross_omega(config: SensorConfig, cal: Calibration, speed_m_s: float = 10.
 def startup(config: SensorConfig, cal: Calibration, duration_s: float = 0.3) -> dict:
     """Power-on transient: drive amplitude, ready flag and rate output of axis x."""
     triad = GyroTriad(config.replace(noise=NoiseConfig.none()), calibration=cal)
-    out = _run(triad, BaseMotion(), duration_s)
+    out = triad.hold(BaseMotion(), duration_s)
     t = np.array([o.stamp_s for o in out])
     ready = np.array([o.drive_ready[0] for o in out])
     return {"t": t, "amplitude": np.array([o.drive_amplitude_m[0] for o in out]), "ready": ready,

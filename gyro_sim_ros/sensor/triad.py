@@ -198,6 +198,15 @@ class GyroTriad:
         self.chain.spring[:, 1] = drive_n_per_m
 
     # ------------------------------------------------------------------ stepping
+    def hold(self, motion: BaseMotion, duration_s: float, step_s: float = 1e-3) -> list[GyroReading]:
+        """Feed ``motion`` every ``step_s`` for ``duration_s`` from now; all readings (test rigs)."""
+        readings: list[GyroReading] = []
+        t = self.time_s
+        for _ in range(int(round(duration_s / step_s))):
+            t += step_s
+            readings += self.update(t, motion)
+        return readings
+
     def update(self, stamp_s: float, motion: BaseMotion) -> list[GyroReading]:
         """Hold the previous motion up to ``stamp_s``, then hold ``motion``; readings crossed."""
         if not isinstance(motion, BaseMotion):
