@@ -33,6 +33,7 @@ import argparse
 import json
 import os
 import signal
+import struct
 import subprocess
 import sys
 import tempfile
@@ -44,26 +45,29 @@ VENV_BIN = REPO / ".venv" / "bin"
 
 
 def relay_main() -> int:
+    """The baseline node: the same I/O path as gyro_node (raw subscription, CDR decode
+    to a RawSample, CDR-encoded Imu published as bytes, same executor and QoS), no
+    physics: the output rate is the input's angular velocity with its stamp."""
     import rclpy
     from geometry_msgs.msg import TwistStamped
     from rclpy.qos import QoSProfile, qos_profile_sensor_data
     from sensor_msgs.msg import Imu
 
+    from gyro_sim_ros.ros.cdr import ImuEncoder, decode_twist_stamped
     from gyro_sim_ros.ros.node import StopFlag, make_executor, spin
     rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     stop = StopFlag()
     node = rclpy.create_node("relay")
     pub = node.create_publisher(Imu, "imu/data_raw", QoSProfile(depth=50))
+    encoder = ImuEncoder("imu_link", [0.0] * 9, None)
 
-    def cb(m):
-        out = Imu()
-        out.header.stamp = m.header.stamp
-        out.header.frame_id = "imu_link"
-        out.angular_velocity = m.twist.angular
-        out.orientation_covariance[0] = -1.0
-        out.linear_acceleration_covariance[0] = -1.0
-        pub.publish(out)
-    node.create_subscription(TwistStamped, "base_motion", cb, qos_profile_sensor_data)
+    def cb(data: bytes) -> None:
+        ns, raw = decode_twist_stamped(data)
+        w = raw.angular_velocity
+        sec, nanosec = divmod(ns, 1_000_000_000)
+        pub.publish(encoder.encode(sec, nanosec, float(w[0]), float(w[1]), float(w[2])))
+    node.create_subscription(TwistStamped, "base_motion", cb, qos_profile_sensor_data,
+                             raw=True)
     ex = make_executor()
     ex.add_node(node)
     try:
@@ -72,6 +76,15 @@ def relay_main() -> int:
         node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+_STAMP = struct.Struct("<iI")     # header.stamp right after the 4-byte CDR header (LE)
+
+
+def stamp_ns_of(data: bytes) -> int:
+    """Header stamp of a serialized (little-endian CDR) stamped message."""
+    sec, nanosec = _STAMP.unpack_from(data, 4)
+    return sec * 1_000_000_000 + nanosec
 
 
 def cpu_seconds(pid: int) -> float:
@@ -85,6 +98,7 @@ def run_case(name: str, sut_cmd: list[str], domain: int, seconds: float, warmup:
     from geometry_msgs.msg import TwistStamped
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import QoSProfile, qos_profile_sensor_data
+    from rclpy.task import Future
     from sensor_msgs.msg import Imu
     from diagnostic_msgs.msg import DiagnosticArray
 
@@ -112,19 +126,26 @@ def run_case(name: str, sut_cmd: list[str], domain: int, seconds: float, warmup:
     except ImportError:
         ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(node)
+    never = Future()
+
+    def spin_for(seconds: float) -> None:
+        ex.spin_until_future_complete(never, timeout_sec=seconds)
     rec = {"in": [], "out": [], "diag": []}
     window = {"on": False}
 
-    def on_in(m):
+    def on_in(data):
         if window["on"]:
             rec["in"].append(time.time_ns())
 
-    def on_out(m):
+    def on_out(data):
         if window["on"]:
-            rec["out"].append((time.time_ns(), m.header.stamp.sec * 10**9 + m.header.stamp.nanosec))
+            rec["out"].append((time.time_ns(), stamp_ns_of(data)))
 
-    node.create_subscription(TwistStamped, "base_motion", on_in, qos_profile_sensor_data)
-    node.create_subscription(Imu, "imu/data_raw", on_out, QoSProfile(depth=1000))
+    # Raw subscriptions: this process deserializes nothing at 1 kHz, so it loads the
+    # two cores as little as possible while it measures.
+    node.create_subscription(TwistStamped, "base_motion", on_in, qos_profile_sensor_data,
+                             raw=True)
+    node.create_subscription(Imu, "imu/data_raw", on_out, QoSProfile(depth=1000), raw=True)
     node.create_subscription(DiagnosticArray, "/diagnostics",
                              lambda m: rec["diag"].append(m), 10)
     try:
@@ -142,17 +163,14 @@ def run_case(name: str, sut_cmd: list[str], domain: int, seconds: float, warmup:
         def first_output(m):
             nonlocal got_output
             got_output = True
-        node.create_subscription(Imu, "imu/data_raw", first_output, QoSProfile(depth=10))
+        node.create_subscription(Imu, "imu/data_raw", first_output, QoSProfile(depth=10),
+                                 raw=True)
         while not got_output and time.monotonic() < deadline:
             ex.spin_once(timeout_sec=0.05)
-        end_warm = time.monotonic() + warmup
-        while time.monotonic() < end_warm:
-            ex.spin_once(timeout_sec=0.01)
+        spin_for(warmup)
         cpu0, t0 = cpu_seconds(sut.pid), time.monotonic()
         window["on"] = True
-        end = t0 + seconds
-        while time.monotonic() < end:
-            ex.spin_once(timeout_sec=0.01)
+        spin_for(seconds)
         window["on"] = False
         cpu1, t1 = cpu_seconds(sut.pid), time.monotonic()
         # collect one more diagnostics message

@@ -17,6 +17,7 @@ from geometry_msgs.msg import Twist, TwistStamped  # noqa: E402
 from nav_msgs.msg import Odometry  # noqa: E402
 from rclpy.exceptions import InvalidParameterValueException  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
+from rclpy.serialization import deserialize_message, serialize_message  # noqa: E402
 from sensor_msgs.msg import Imu  # noqa: E402
 
 import fake_sensor  # noqa: E402
@@ -38,8 +39,15 @@ def context():
 
 
 class Recorder(list):
+    """Stands in for a publisher; serialized (bytes) messages are deserialized with
+    rclpy's own CDR code, so the node's encoders are checked on every message."""
+
+    def __init__(self, msg_type):
+        super().__init__()
+        self.msg_type = msg_type
+
     def publish(self, msg):
-        self.append(msg)
+        self.append(deserialize_message(msg, self.msg_type) if isinstance(msg, bytes) else msg)
 
 
 def make_node(context, **params):
@@ -47,8 +55,13 @@ def make_node(context, **params):
     node = GyroNode(sensor_api=fake_sensor, context=context, parameter_overrides=overrides)
     for name in ['pub_imu', 'pub_in_phase', 'pub_quadrature', 'pub_true', 'pub_drive_amp',
                  'pub_sense_amp', 'pub_drive_disp', 'pub_sense_disp', 'pub_raw', 'pub_diag']:
-        setattr(node, name, Recorder())
+        setattr(node, name, Recorder(getattr(node, name).msg_type))
     return node
+
+
+def push(node, msg):
+    """Deliver ``msg`` as the raw subscription does: serialized."""
+    node._on_input(serialize_message(msg))
 
 
 def twist_stamped(ns, w=(0.0, 0.0, 0.5), frame='base_link'):
@@ -65,7 +78,7 @@ def _ns(stamp):
 
 def feed(node, start_ns, n, period_ns=1_000_000, w=(0.0, 0.0, 0.5)):
     for k in range(n):
-        node._on_input(twist_stamped(start_ns + k * period_ns, w))
+        push(node, twist_stamped(start_ns + k * period_ns, w))
 
 
 def test_constant_rate_and_exact_stamps(context):
@@ -104,15 +117,18 @@ def test_rejections_are_counted(context):
     try:
         feed(node, EPOCH_NS, 10)
         last = EPOCH_NS + 9 * 10**6
-        node._on_input(twist_stamped(last + 10**6, (math.nan, 0.0, 0.0)))      # non_finite
-        node._on_input(twist_stamped(last + 10**6, (1e6, 0.0, 0.0)))           # absurd
-        node._on_input(twist_stamped(0))                                       # missing stamp
-        node._on_input(twist_stamped(last))                                    # duplicate
-        node._on_input(twist_stamped(last - 10**6))                            # out of order
-        node._on_input(twist_stamped(last + 10**6, frame='other'))             # frame mismatch
-        node._on_input(twist_stamped(last + 1000))                             # flood (1 us)
+        push(node, twist_stamped(last + 10**6, (math.nan, 0.0, 0.0)))      # non_finite
+        push(node, twist_stamped(last + 10**6, (1e6, 0.0, 0.0)))           # absurd
+        push(node, twist_stamped(0))                                       # missing stamp
+        push(node, twist_stamped(last))                                    # duplicate
+        push(node, twist_stamped(last - 10**6))                            # out of order
+        push(node, twist_stamped(last + 10**6, frame='other'))             # frame mismatch
+        push(node, twist_stamped(last + 1000))                             # flood (1 us)
+        node._on_input(b'\x00\x01\x00\x00garbage')                         # malformed CDR
+        node._on_input(serialize_message(twist_stamped(last + 10**6))[:40])  # truncated
         h = node.health()
-        assert h.received == 17 and h.accepted == 10
+        assert h.received == 19 and h.accepted == 10
+        assert h.conversion_errors == 2
         for reason in ['non_finite', 'absurd_magnitude', 'missing_stamp', 'duplicate_stamp',
                        'out_of_order', 'frame_mismatch', 'flood']:
             assert h.rejected_by_reason[reason] == 1, reason
@@ -201,7 +217,7 @@ def test_other_input_types(context, kind):
                 m.header.stamp = Time(sec=ns // 10**9, nanosec=ns % 10**9)
                 m.pose.pose.orientation.w = 1.0
                 m.twist.twist.angular.x = 0.3
-            node._on_input(m)
+            push(node, m)
         assert node.estimator.accepted == 200
         rates = np.array([m.angular_velocity.x for m in node.pub_imu[5:]])
         assert abs(rates.mean() - 0.3) < 1e-3
@@ -342,14 +358,16 @@ def test_yaml_declares_only_known_parameters(repo_root):
         assert P.validate(name, value) is None, name
 
 
-def test_fast_imu_equals_rep145_builder(context):
+def test_published_imu_equals_rep145_builder(context):
+    """The CDR-encoded imu/data_raw equals conversions.imu_message field for field."""
     from gyro_sim_ros.ros.conversions import imu_message, nanoseconds_to_stamp
     node = make_node(context)
     try:
-        stamp = nanoseconds_to_stamp(EPOCH_NS)
         rate = np.array([0.1, -0.2, 0.3])
-        fast = node._imu_fast(stamp, rate)
-        ref = imu_message(stamp, 'imu_link', rate, node.rate_covariance)
+        sec, nanosec = divmod(EPOCH_NS, 10**9)
+        fast = deserialize_message(node._imu(sec, nanosec, rate, None), Imu)
+        ref = imu_message(nanoseconds_to_stamp(EPOCH_NS), 'imu_link', rate,
+                          node.rate_covariance)
         assert fast == ref
     finally:
         node.destroy_node()

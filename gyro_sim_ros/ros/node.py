@@ -30,6 +30,7 @@ stays bounded, the output has a gap; /diagnostics counts ``slips`` and
 from __future__ import annotations
 
 import dataclasses
+import gc
 import hashlib
 import inspect
 import math
@@ -54,6 +55,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
+from rclpy.task import Future
 from sensor_msgs.msg import Imu
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from diagnostic_msgs.msg import DiagnosticArray
@@ -62,11 +64,8 @@ from gyro_sim_ros.errors import GyroSimError, ParameterError
 from gyro_sim_ros.input_motion import (GravityMode, MotionEstimator, MotionLimits, Mounting,
                                        Rejection)
 from gyro_sim_ros.ros import parameters as P
-from gyro_sim_ros.ros.conversions import (imu_message, nanoseconds_to_stamp,
-                                          raw_sample_from_imu, raw_sample_from_odometry,
-                                          raw_sample_from_twist,
-                                          raw_sample_from_twist_stamped,
-                                          stamp_to_nanoseconds)
+from gyro_sim_ros.ros.cdr import (ImuEncoder, Vector3StampedEncoder, decode_imu,
+                                  decode_odometry, decode_twist, decode_twist_stamped)
 from gyro_sim_ros.ros.diagnostics import NodeHealth, diagnostic_array
 
 NODE_NAME = "gyro_node"
@@ -74,11 +73,11 @@ MODEL_T0_NS = 1_000_000_000
 """Model time of the first accepted sample (1 s; stamps <= 0 count as missing)."""
 _THROTTLE_S = 5.0
 
-_INPUTS = {
-    "twist_stamped": (TwistStamped, raw_sample_from_twist_stamped),
+_INPUTS = {           # message type, CDR decoder of the serialized message (raw=True)
+    "twist_stamped": (TwistStamped, decode_twist_stamped),
     "twist": (Twist, None),
-    "imu": (Imu, raw_sample_from_imu),
-    "odometry": (Odometry, raw_sample_from_odometry),
+    "imu": (Imu, decode_imu),
+    "odometry": (Odometry, decode_odometry),
 }
 
 _LIMIT_FIELDS = ("max_angular_rate_rad_s", "max_angular_accel_rad_s2", "max_speed_m_s",
@@ -130,6 +129,7 @@ class GyroNode(Node):
         self.calibration = self._load_calibration()
         self.triad = None
         self._new_triad_probe()
+        self._build_encoders()
 
         # Time and state.
         self._origin_ns: int | None = None
@@ -161,7 +161,7 @@ class GyroNode(Node):
         self._last_drive_ready = [False] * 3
         self._last_drive_amp = [0.0] * 3
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self._last_diag_ns = self._steady.now().nanoseconds
+        self._last_diag_ns = time.monotonic_ns()
 
         # Publishers (reliable, so any subscriber QoS matches).
         out_qos = QoSProfile(depth=50)
@@ -181,9 +181,11 @@ class GyroNode(Node):
                                              QoSProfile(depth=200))
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
 
-        msg_type, _ = _INPUTS[self._input_type]
+        msg_type, self._decode = _INPUTS[self._input_type]
+        # raw=True: the callback gets the serialized message, decoded by gyro_sim_ros.ros.cdr
+        # (a few µs instead of rclpy's message object); outputs are published as CDR bytes.
         self.sub = self.create_subscription(msg_type, "base_motion", self._on_input,
-                                            qos_profile_sensor_data)
+                                            qos_profile_sensor_data, raw=True)
         self._diag_timer = self.create_timer(self._diag_period, self._on_diag_timer,
                                              clock=self._steady)
         self.get_logger().info(
@@ -302,6 +304,7 @@ class GyroNode(Node):
         old_diag = self._diag_period
         was_capturing = self._raw_capture
         self._read_dynamic()
+        self._build_encoders()
         if self._raw_capture and not was_capturing:
             self._capture_end_t = None
         if self._diag_period != old_diag:
@@ -371,22 +374,21 @@ class GyroNode(Node):
             raise ParameterError(f"triad rate variance is not finite/non-negative: {variance}")
         self.rate_covariance = np.diag(variance)
         self._rate_cov9 = np.ascontiguousarray(self.rate_covariance.reshape(9), dtype=np.float64)
-        self._orientation_cov = np.array([-1.0] + [0.0] * 8)
         self._odr_half_ns = int(round(0.5e9 / self.output_rate_hz))
 
     # ------------------------------------------------------------------ #
     # Input
     # ------------------------------------------------------------------ #
-    def _on_input(self, msg) -> None:
+    def _on_input(self, data: bytes) -> None:
+        """One serialized input message (the subscription is raw)."""
         start = time.perf_counter()
         self._received += 1
         try:
-            if self._input_type == "twist":
+            if self._decode is None:            # Twist: no header, node clock at arrival
                 ns = self.get_clock().now().nanoseconds
-                raw = raw_sample_from_twist(msg, 0.0)
+                raw = decode_twist(data, 0.0)
             else:
-                ns = stamp_to_nanoseconds(msg.header.stamp)
-                raw = _INPUTS[self._input_type][1](msg)
+                ns, raw = self._decode(data)
             self._process(raw, ns)
         except Exception as exc:  # never let one message take the node down
             self._conversion_errors += 1
@@ -398,7 +400,7 @@ class GyroNode(Node):
         self._proc_max = max(self._proc_max, elapsed)
         # Under overload the executor may starve the diagnostics timer: publish from
         # here too once a period is due (the timer covers the no-input case).
-        if self._steady.now().nanoseconds - self._last_diag_ns >= self._diag_period * 1e9:
+        if time.monotonic_ns() - self._last_diag_ns >= self._diag_period * 1e9:
             self._publish_diagnostics()
 
     def _model_time(self, ns: int) -> float:
@@ -471,26 +473,39 @@ class GyroNode(Node):
     def _stamp_ns(self, model_t: float) -> int:
         return self._origin_ns + int(round(model_t * 1e9))
 
-    def _vector3(self, stamp, v) -> Vector3Stamped:
-        m = Vector3Stamped()
-        m.header.stamp = stamp
-        m.header.frame_id = self._frame_id
-        m.vector.x, m.vector.y, m.vector.z = (float(v[0]), float(v[1]), float(v[2]))
-        return m
+    def _build_encoders(self) -> None:
+        """CDR templates of the outputs for the current frame id, covariances and
+        linear-acceleration mode (rebuilt when those parameters change)."""
+        acc_cov = (None if self._lin_acc != "passthrough"
+                   else [self._accel_std ** 2 if i % 4 == 0 else 0.0 for i in range(9)])
+        self._imu_encoder = ImuEncoder(self._frame_id, self._rate_cov9.tolist(), acc_cov)
+        self._vector3_encoder = Vector3StampedEncoder(self._frame_id)
 
-    def _imu_fast(self, stamp, rate: np.ndarray) -> Imu:
-        """The Imu that ``imu_message`` builds for an unreported linear acceleration
-        (REP 145), without its per-call validation (the reading is checked finite)."""
-        m = Imu()
-        m.header.stamp = stamp
-        m.header.frame_id = self._frame_id
-        m.orientation.w = 0.0                     # unknown orientation: all zero, cov[0] = -1
-        m.orientation_covariance = self._orientation_cov
-        m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z = \
-            float(rate[0]), float(rate[1]), float(rate[2])
-        m.angular_velocity_covariance = self._rate_cov9
-        m.linear_acceleration_covariance = self._orientation_cov    # [-1, 0, ...]
-        return m
+    def _vector3(self, sec: int, nanosec: int, v) -> bytes:
+        return self._vector3_encoder.encode(sec, nanosec, float(v[0]), float(v[1]), float(v[2]))
+
+    def _imu(self, sec: int, nanosec: int, rate, held_motion) -> bytes:
+        """The serialized Imu (REP 145, see conversions.imu_message) of one reading."""
+        wx, wy, wz = float(rate[0]), float(rate[1]), float(rate[2])
+        if self._lin_acc != "passthrough":
+            return self._imu_encoder.encode(sec, nanosec, wx, wy, wz)
+        force = (np.zeros(3) if held_motion is None
+                 else np.asarray(held_motion.specific_force, dtype=float))
+        if self._accel_std > 0.0:
+            force = force + self._rng.normal(0.0, self._accel_std, 3)
+        return self._imu_encoder.encode(sec, nanosec, wx, wy, wz,
+                                        float(force[0]), float(force[1]), float(force[2]))
+
+    def _count_flags(self, r) -> None:
+        if r.saturated.any():
+            self._saturated += 1
+            self._saturated_period += 1
+            self.get_logger().warn("sense channel saturated", throttle_duration_sec=_THROTTLE_S)
+        if r.large_deflection.any():
+            self._large += 1
+            self._large_period += 1
+            self.get_logger().warn("large beam deflection: outside the linear model",
+                                   throttle_duration_sec=_THROTTLE_S)
 
     def _publish_readings(self, readings, held_motion) -> None:
         if not readings:
@@ -499,17 +514,8 @@ class GyroNode(Node):
         self._last_drive_ready = [bool(x) for x in np.asarray(last.drive_ready).reshape(3)]
         self._last_drive_amp = [float(x) for x in np.asarray(last.drive_amplitude_m).reshape(3)]
         for r in readings:
-            rate = np.asarray(r.rate_rad_s, dtype=float)
-            if r.saturated.any():
-                self._saturated += 1
-                self._saturated_period += 1
-                self.get_logger().warn("sense channel saturated",
-                                       throttle_duration_sec=_THROTTLE_S)
-            if r.large_deflection.any():
-                self._large += 1
-                self._large_period += 1
-                self.get_logger().warn("large beam deflection: outside the linear model",
-                                       throttle_duration_sec=_THROTTLE_S)
+            self._count_flags(r)
+            rate = r.rate_rad_s
             if not np.isfinite(np.concatenate((rate, r.in_phase, r.quadrature, r.true_rate_rad_s,
                                                r.drive_amplitude_m,
                                                r.sense_amplitude_m))).all():
@@ -520,30 +526,20 @@ class GyroNode(Node):
             ns = self._stamp_ns(float(r.stamp_s))
             if ns < 0:
                 continue
-            stamp = nanoseconds_to_stamp(ns)
+            sec, nanosec = divmod(ns, 1_000_000_000)
             if r.drive_ready.all() or self._publish_unlocked:
-                if self._lin_acc == "passthrough":
-                    force = (np.zeros(3) if held_motion is None
-                             else np.asarray(held_motion.specific_force, dtype=float))
-                    if self._accel_std > 0.0:
-                        force = force + self._rng.normal(0.0, self._accel_std, 3)
-                    acc_cov = np.eye(3) * self._accel_std ** 2
-                    msg = imu_message(stamp, self._frame_id, rate, self.rate_covariance,
-                                      force, acc_cov)
-                else:
-                    msg = self._imu_fast(stamp, rate)
-                self.pub_imu.publish(msg)
+                self.pub_imu.publish(self._imu(sec, nanosec, rate, held_motion))
                 self._published += 1
                 self._published_period += 1
             else:
                 self._unlocked_dropped += 1
             if self._aux_period_ns is not None and ns >= self._next_aux_ns:
                 self._next_aux_ns = ns + self._aux_period_ns - self._odr_half_ns
-                self.pub_in_phase.publish(self._vector3(stamp, r.in_phase))
-                self.pub_quadrature.publish(self._vector3(stamp, r.quadrature))
-                self.pub_true.publish(self._vector3(stamp, r.true_rate_rad_s))
-                self.pub_drive_amp.publish(self._vector3(stamp, r.drive_amplitude_m))
-                self.pub_sense_amp.publish(self._vector3(stamp, r.sense_amplitude_m))
+                self.pub_in_phase.publish(self._vector3(sec, nanosec, r.in_phase))
+                self.pub_quadrature.publish(self._vector3(sec, nanosec, r.quadrature))
+                self.pub_true.publish(self._vector3(sec, nanosec, r.true_rate_rad_s))
+                self.pub_drive_amp.publish(self._vector3(sec, nanosec, r.drive_amplitude_m))
+                self.pub_sense_amp.publish(self._vector3(sec, nanosec, r.sense_amplitude_m))
 
     def _raw_tips(self):
         """Per axis (t, u2, u3) float arrays of the last update's raw samples."""
@@ -564,12 +560,12 @@ class GyroNode(Node):
         if want_disp:
             # Instantaneous tip displacement at the last raw sample of the update.
             t_last = float(tips[0][0][-1])
-            stamp = nanoseconds_to_stamp(max(0, self._stamp_ns(t_last)))
+            sec, nanosec = divmod(max(0, self._stamp_ns(t_last)), 1_000_000_000)
             drive = [u3[-1] for _, _, u3 in tips]      # drive along a3 (u3)
             sense = [u2[-1] for _, u2, _ in tips]      # Coriolis sense along a2 (u2)
             if np.all(np.isfinite(drive)) and np.all(np.isfinite(sense)):
-                self.pub_drive_disp.publish(self._vector3(stamp, drive))
-                self.pub_sense_disp.publish(self._vector3(stamp, sense))
+                self.pub_drive_disp.publish(self._vector3(sec, nanosec, drive))
+                self.pub_sense_disp.publish(self._vector3(sec, nanosec, sense))
             self._next_disp_t = max(self._next_disp_t + self._disp_period_s,
                                     t_last + 0.5 * self._disp_period_s)
         if self._raw_capture:
@@ -607,7 +603,7 @@ class GyroNode(Node):
     # ------------------------------------------------------------------ #
     def health(self) -> NodeHealth:
         """Snapshot of the node's state (also starts a new diagnostics period)."""
-        now_steady = self._steady.now().nanoseconds
+        now_steady = time.monotonic_ns()
         elapsed = max(1e-9, (now_steady - self._last_diag_ns) / 1e9)
         self._last_diag_ns = now_steady
         now_ns = self.get_clock().now().nanoseconds
@@ -648,7 +644,7 @@ class GyroNode(Node):
         return h
 
     def _on_diag_timer(self) -> None:
-        if self._steady.now().nanoseconds - self._last_diag_ns >= 0.5 * self._diag_period * 1e9:
+        if time.monotonic_ns() - self._last_diag_ns >= 0.5 * self._diag_period * 1e9:
             self._publish_diagnostics()
 
     def _publish_diagnostics(self) -> None:
@@ -699,16 +695,20 @@ class StopFlag:
         return self.stopped
 
 
-def spin(executor, until=None) -> None:
-    """Spin until shutdown (or ``until()`` is true) with ``spin_once`` calls.
+def spin(executor, until=None, poll_s: float = 0.1) -> None:
+    """Spin until shutdown (or ``until()`` is true), checking every ``poll_s``.
 
-    Not ``executor.spin()``: in the rclpy 7.1.x wheels EventsExecutor.spin()
-    busy-loops without running timers and without reacting to SIGINT/SIGTERM;
-    spin_once() works (and raises ExternalShutdownException on an external
-    shutdown).
+    Each turn is ``spin_until_future_complete`` on a future that never completes,
+    with a ``poll_s`` timeout: the executor's own loop runs the callbacks between
+    the checks (with the EventsExecutor that loop is C++: ~30 µs less per message
+    than one ``spin_once`` call per callback). Not ``executor.spin()``: in the
+    rclpy 7.1.x wheels EventsExecutor.spin() busy-loops without running timers
+    and without reacting to SIGINT/SIGTERM. An external shutdown ends the loop
+    (``rclpy.ok`` false, or ExternalShutdownException from the executor).
     """
+    never = Future()
     while rclpy.ok(context=executor.context) and not (until is not None and until()):
-        executor.spin_once(timeout_sec=0.1)
+        executor.spin_until_future_complete(never, timeout_sec=poll_s)
 
 
 def default_params_file() -> str | None:
@@ -747,6 +747,11 @@ def run_main(program: str, make_node, args, handled: tuple = (ValueError,), done
     status = 0
     try:
         node = make_node()
+        # Everything built so far (modules, numba dispatchers, calibration) lives as long
+        # as the process: keep it out of the collector's scans, which would otherwise
+        # add millisecond pauses to the 1 kHz callbacks.
+        gc.collect()
+        gc.freeze()
         executor = make_executor()
         executor.add_node(node)
         spin(executor, until=stop if done is None else (lambda: stop() or done(node)))

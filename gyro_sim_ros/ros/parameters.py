@@ -73,8 +73,8 @@ class Spec:
 
 
 def _frame_check(value: str) -> str | None:
-    if not value or value.startswith("/") or any(c.isspace() for c in value):
-        return "must be a non-empty frame id without a leading '/' or spaces"
+    if (not value or value.startswith("/") or any(c.isspace() or c == "\x00" for c in value)):
+        return "must be a non-empty frame id without a leading '/', spaces or NUL"
     return None
 
 
