@@ -19,7 +19,9 @@ Set-up (per case, on a ROS_DOMAIN_ID of its own, localhost discovery):
     once an input with a stamp >= that instant has arrived, so the latency is
     input transport + waiting in the node's queue + physics + output
     transport (+ up to one ODR period when the input and ODR grids are not
-    aligned; with 1 kHz inputs from one start they are);
+    aligned; with 1 kHz inputs from one start they are); input latency = the
+    same for base_motion (source stamp -> arrival here: the source's timer
+    lateness + one hop), the part of the latency that is not the node's;
   - CPU share of the system-under-test process: utime + stime from
     /proc/<pid>/stat over the window, as a fraction of one core;
   - dropped outputs: missing ODR instants in the received output stamp
@@ -135,7 +137,7 @@ def run_case(name: str, sut_cmd: list[str], domain: int, seconds: float, warmup:
 
     def on_in(data):
         if window["on"]:
-            rec["in"].append(time.time_ns())
+            rec["in"].append((time.time_ns(), stamp_ns_of(data)))
 
     def on_out(data):
         if window["on"]:
@@ -193,6 +195,7 @@ def run_case(name: str, sut_cmd: list[str], domain: int, seconds: float, warmup:
     wall = t1 - t0
     out = rec["out"]
     lat = np.array([(r - s) / 1e6 for r, s in out]) if out else np.zeros(0)
+    lat_in = np.array([(r - s) / 1e6 for r, s in rec["in"]]) if rec["in"] else np.zeros(0)
     stamps = np.array(sorted(s for _, s in out), dtype=np.int64)
     gaps = np.diff(stamps) if stamps.size > 1 else np.zeros(0, dtype=np.int64)
     dropped = int(np.sum(np.maximum(np.round(gaps / 1e6) - 1, 0))) if gaps.size else 0
@@ -203,6 +206,9 @@ def run_case(name: str, sut_cmd: list[str], domain: int, seconds: float, warmup:
         "latency_ms_p50": round(float(np.percentile(lat, 50)), 3) if lat.size else None,
         "latency_ms_p99": round(float(np.percentile(lat, 99)), 3) if lat.size else None,
         "latency_ms_max": round(float(lat.max()), 3) if lat.size else None,
+        # the source's own share: its stamp -> the input's arrival here (one hop)
+        "input_latency_ms_p50": round(float(np.percentile(lat_in, 50)), 3) if lat_in.size else None,
+        "input_latency_ms_p99": round(float(np.percentile(lat_in, 99)), 3) if lat_in.size else None,
         "cpu_share_one_core": round((cpu1 - cpu0) / wall, 3),
         "dropped_outputs": dropped,
     }

@@ -110,6 +110,14 @@ STANDARD_GRAVITY_M_S2 = 9.80665
 _WORLD_GRAVITY = np.array([0.0, 0.0, -STANDARD_GRAVITY_M_S2])
 _QUATERNION_NORM_TOLERANCE = 1e-2
 
+# The per-sample path (RawSample construction, MotionEstimator.push) works on
+# tuples of Python floats: at this size every numpy call costs more than the
+# arithmetic it does. Only the result becomes arrays (see _base_motion).
+_ZERO3 = (0.0, 0.0, 0.0)
+_LEVEL_GRAVITY = (0.0, 0.0, -STANDARD_GRAVITY_M_S2)
+_isfinite = math.isfinite
+_sqrt = math.sqrt
+
 
 # --------------------------------------------------------------------------- #
 # Rotations
@@ -222,6 +230,9 @@ class Mounting:
         matrix = quaternion_to_matrix(q)
         matrix.setflags(write=False)
         object.__setattr__(self, "_matrix", matrix)
+        # Float copies for the estimator's per-sample path: rows of R^T, and r.
+        object.__setattr__(self, "_rt_rows", tuple(tuple(row) for row in matrix.T.tolist()))
+        object.__setattr__(self, "_lever_floats", tuple(r.tolist()))
 
     @classmethod
     def from_rpy(cls, roll: float, pitch: float, yaw: float,
@@ -257,6 +268,34 @@ class Mounting:
             gravity=rt @ motion.gravity,
         )
 
+    def _transform_floats(self, velocity: tuple, acceleration: tuple, w: tuple, w_dot: tuple,
+                          gravity: tuple) -> tuple[tuple, tuple, tuple, tuple, tuple]:
+        """:meth:`transform` on 3-tuples of floats (the estimator's per-sample path)."""
+        if self.is_identity:  # type: ignore[attr-defined]
+            return velocity, acceleration, w, w_dot, gravity
+        (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = self._rt_rows  # type: ignore[attr-defined]
+        r0, r1, r2 = self._lever_floats  # type: ignore[attr-defined]
+        w0, w1, w2 = w
+        d0, d1, d2 = w_dot
+        # V + omega x r and dV/dt + omega_dot x r, in B components
+        u0 = velocity[0] + (w1 * r2 - w2 * r1)
+        u1 = velocity[1] + (w2 * r0 - w0 * r2)
+        u2 = velocity[2] + (w0 * r1 - w1 * r0)
+        e0 = acceleration[0] + (d1 * r2 - d2 * r1)
+        e1 = acceleration[1] + (d2 * r0 - d0 * r2)
+        e2 = acceleration[2] + (d0 * r1 - d1 * r0)
+        g0, g1, g2 = gravity
+        return ((a0 * u0 + a1 * u1 + a2 * u2, b0 * u0 + b1 * u1 + b2 * u2,
+                 c0 * u0 + c1 * u1 + c2 * u2),
+                (a0 * e0 + a1 * e1 + a2 * e2, b0 * e0 + b1 * e1 + b2 * e2,
+                 c0 * e0 + c1 * e1 + c2 * e2),
+                (a0 * w0 + a1 * w1 + a2 * w2, b0 * w0 + b1 * w1 + b2 * w2,
+                 c0 * w0 + c1 * w1 + c2 * w2),
+                (a0 * d0 + a1 * d1 + a2 * d2, b0 * d0 + b1 * d1 + b2 * d2,
+                 c0 * d0 + c1 * d1 + c2 * d2),
+                (a0 * g0 + a1 * g1 + a2 * g2, b0 * g0 + b1 * g1 + b2 * g2,
+                 c0 * g0 + c1 * g1 + c2 * g2))
+
 
 class GravityMode(enum.Enum):
     """Gravity for twist-type samples (Imu specific force already contains it)."""
@@ -275,10 +314,28 @@ class GravityMode(enum.Enum):
 # --------------------------------------------------------------------------- #
 # Samples and results
 # --------------------------------------------------------------------------- #
-def _optional_array(name: str, value: object, length: int) -> np.ndarray | None:
-    """``value`` as a read-only float array of shape (length,), NaN allowed, or None."""
+def _stamp(value: object) -> float:
+    try:
+        return float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"RawSample.stamp_s must be a real number, got {value!r}") from exc
+
+
+def _float_tuple(name: str, value: object, length: int) -> tuple[float, ...] | None:
+    """``value`` as a tuple of ``length`` Python floats (NaN allowed), or None.
+
+    Fast path: a tuple or list of exactly ``length`` floats (what the message
+    conversions produce) is taken as is; anything else goes through numpy.
+    """
     if value is None:
         return None
+    kind = type(value)
+    if (kind is tuple or kind is list) and len(value) == length:  # type: ignore[arg-type]
+        for c in value:  # type: ignore[union-attr]
+            if type(c) is not float:
+                break
+        else:
+            return value if kind is tuple else tuple(value)  # type: ignore[return-value]
     try:
         array = np.array(value, dtype=float).reshape(-1)
     except (TypeError, ValueError) as exc:
@@ -286,11 +343,10 @@ def _optional_array(name: str, value: object, length: int) -> np.ndarray | None:
     if array.shape != (length,):
         raise InputError(f"RawSample.{name} must have {length} components, "
                          f"got shape {np.shape(value)}")
-    array.setflags(write=False)
-    return array
+    return tuple(array.tolist())
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, init=False)
 class RawSample:
     """One input message, unvalidated (NaN/Inf allowed: the estimator rejects them).
 
@@ -298,41 +354,49 @@ class RawSample:
     ----------
     stamp_s : float
         Header stamp [s] (node clock time of arrival for Twist).
-    angular_velocity : (3,) or None
+    angular_velocity : tuple of 3 floats, or None
         omega in the input frame [rad/s]; None if the message has none.
-    linear_velocity : (3,) or None
+    linear_velocity : tuple of 3 floats, or None
         V of the input-frame origin, input-frame components [m/s] (twist inputs).
-    specific_force : (3,) or None
+    specific_force : tuple of 3 floats, or None
         Accelerometer reading f = a - g, input-frame components [m/s^2] (Imu).
         Takes precedence over ``linear_velocity`` if both are given.
-    orientation : (x, y, z, w) or None
+    orientation : tuple (x, y, z, w) of floats, or None
         Orientation of the input frame in a z-up world frame, if known.
     frame_id : str or None
         Frame of the vectors; None when the message has no header (Twist).
 
+    The vectors may be given as any sequence or array of real numbers; they are
+    stored as tuples of Python floats (a tuple of floats, as the message
+    conversions produce, is stored as is, for about a microsecond per sample).
     Only the shapes are checked here (InputError): conversions always produce
     well-formed samples, so a shape error is a programming error.
     """
 
     stamp_s: float
-    angular_velocity: np.ndarray | None
-    linear_velocity: np.ndarray | None = None
-    specific_force: np.ndarray | None = None
-    orientation: np.ndarray | None = None
+    angular_velocity: tuple[float, float, float] | None
+    linear_velocity: tuple[float, float, float] | None = None
+    specific_force: tuple[float, float, float] | None = None
+    orientation: tuple[float, float, float, float] | None = None
     frame_id: str | None = None
 
-    def __post_init__(self) -> None:
-        try:
-            stamp = float(self.stamp_s)
-        except (TypeError, ValueError) as exc:
-            raise InputError(
-                f"RawSample.stamp_s must be a real number, got {self.stamp_s!r}") from exc
-        object.__setattr__(self, "stamp_s", stamp)
-        for name, length in (("angular_velocity", 3), ("linear_velocity", 3),
-                             ("specific_force", 3), ("orientation", 4)):
-            object.__setattr__(self, name, _optional_array(name, getattr(self, name), length))
-        if self.frame_id is not None and not isinstance(self.frame_id, str):
-            raise InputError(f"RawSample.frame_id must be a str or None, got {self.frame_id!r}")
+    def __init__(self, stamp_s: float, angular_velocity: object,
+                 linear_velocity: object = None, specific_force: object = None,
+                 orientation: object = None, frame_id: str | None = None) -> None:
+        # Frozen: fields are written to the instance dict directly (what the
+        # generated __init__ does through object.__setattr__, but cheaper).
+        d = self.__dict__
+        d["stamp_s"] = stamp_s if type(stamp_s) is float else _stamp(stamp_s)
+        d["angular_velocity"] = _float_tuple("angular_velocity", angular_velocity, 3)
+        d["linear_velocity"] = (None if linear_velocity is None else
+                                _float_tuple("linear_velocity", linear_velocity, 3))
+        d["specific_force"] = (None if specific_force is None else
+                               _float_tuple("specific_force", specific_force, 3))
+        d["orientation"] = (None if orientation is None else
+                            _float_tuple("orientation", orientation, 4))
+        if frame_id is not None and not isinstance(frame_id, str):
+            raise InputError(f"RawSample.frame_id must be a str or None, got {frame_id!r}")
+        d["frame_id"] = frame_id
 
 
 class RejectReason(enum.Enum):
@@ -357,7 +421,7 @@ class Rejection:
     detail: str
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class MotionSample:
     """An accepted sample: its stamp [s] and the base motion of the IMU (IMU frame).
 
@@ -369,16 +433,52 @@ class MotionSample:
     motion: BaseMotion
     restarted: bool = False
 
-
-def _clip_norm(vector: np.ndarray, limit: float) -> tuple[np.ndarray, bool]:
-    norm = float(np.linalg.norm(vector))
-    if norm > limit:
-        return vector * (limit / norm), True
-    return vector, False
+    def __init__(self, stamp_s: float, motion: BaseMotion, restarted: bool = False) -> None:
+        d = self.__dict__  # frozen: as RawSample.__init__
+        d["stamp_s"] = stamp_s
+        d["motion"] = motion
+        d["restarted"] = restarted
 
 
 def _normalise_frame(frame_id: str) -> str:
     return frame_id.lstrip("/")
+
+
+def _finite3(v: tuple) -> bool:
+    return _isfinite(v[0]) and _isfinite(v[1]) and _isfinite(v[2])
+
+
+def _norm3(v: tuple) -> float:
+    # sqrt of the sum of squares, as np.linalg.norm (so |x| near 1e154 and
+    # beyond overflows to inf as it did there).
+    x, y, z = v
+    return _sqrt(x * x + y * y + z * z)
+
+
+def _gravity_floats(q: tuple) -> tuple[float, float, float]:
+    """:func:`gravity_in_body` of a finite, non-zero quaternion, on floats:
+    the last row of R(q) times -g_n."""
+    x, y, z, w = q
+    norm = _sqrt(x * x + y * y + z * z + w * w)
+    x, y, z, w = x / norm, y / norm, z / norm, w / norm
+    g = -STANDARD_GRAVITY_M_S2
+    return (2.0 * (x * z - y * w) * g, 2.0 * (y * z + x * w) * g,
+            (1.0 - 2.0 * (x * x + y * y)) * g)
+
+
+def _filtered(state: tuple, previous: tuple, current: tuple, dt: float, alpha: float,
+              limit: float) -> tuple[tuple[float, float, float], bool]:
+    """One low-pass step on the difference quotient clipped in norm to ``limit``."""
+    d0 = (current[0] - previous[0]) / dt
+    d1 = (current[1] - previous[1]) / dt
+    d2 = (current[2] - previous[2]) / dt
+    norm = _sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+    clipped = norm > limit
+    if clipped:
+        k = limit / norm
+        d0, d1, d2 = d0 * k, d1 * k, d2 * k
+    s0, s1, s2 = state
+    return (s0 + alpha * (d0 - s0), s1 + alpha * (d1 - s1), s2 + alpha * (d2 - s2)), clipped
 
 
 # --------------------------------------------------------------------------- #
@@ -399,9 +499,11 @@ class MotionEstimator:
     gravity_mode : GravityMode
         Gravity for twist-type samples without orientation.
 
-    Statistics: :attr:`counts` (rejections by reason), :attr:`accepted`,
-    :attr:`gap_count`, :attr:`saturated` (clipped derivative estimates),
-    :attr:`last_stamp_s`.
+    ``limits`` and ``mounting`` may be replaced at run time (the new values
+    apply from the next sample). Statistics: :attr:`counts` (rejections by
+    reason), :attr:`accepted`, :attr:`gap_count`, :attr:`saturated` (clipped
+    derivative estimates), :attr:`last_stamp_s` (setting it to None makes the
+    next sample start afresh, like :meth:`reset`).
     """
 
     def __init__(self, limits: MotionLimits | None = None, mounting: Mounting | None = None,
@@ -409,10 +511,6 @@ class MotionEstimator:
                  gravity_mode: GravityMode = GravityMode.ORIENTATION_ELSE_LEVEL) -> None:
         self.limits = MotionLimits() if limits is None else limits
         self.mounting = Mounting() if mounting is None else mounting
-        if not isinstance(self.limits, MotionLimits):
-            raise ParameterError(f"limits must be a MotionLimits, got {limits!r}")
-        if not isinstance(self.mounting, Mounting):
-            raise ParameterError(f"mounting must be a Mounting, got {mounting!r}")
         if expected_frame_id is not None and not isinstance(expected_frame_id, str):
             raise ParameterError(
                 f"expected_frame_id must be a str or None, got {expected_frame_id!r}")
@@ -431,6 +529,32 @@ class MotionEstimator:
         self.saturated = 0
         self.last_stamp_s: float | None = None
         self.reset()
+
+    # -- configuration --------------------------------------------------------
+    @property
+    def limits(self) -> MotionLimits:
+        """The plausibility limits and timing guards (replaceable at run time)."""
+        return self._limits
+
+    @limits.setter
+    def limits(self, limits: MotionLimits) -> None:
+        if not isinstance(limits, MotionLimits):
+            raise ParameterError(f"limits must be a MotionLimits, got {limits!r}")
+        self._limits = limits
+        self._lim = (limits.max_angular_rate_rad_s, limits.max_angular_accel_rad_s2,
+                     limits.max_speed_m_s, limits.max_specific_force_m_s2,
+                     limits.max_gap_s, limits.min_spacing_s)
+
+    @property
+    def mounting(self) -> Mounting:
+        """The IMU mounting on the input frame (replaceable at run time)."""
+        return self._mounting
+
+    @mounting.setter
+    def mounting(self, mounting: Mounting) -> None:
+        if not isinstance(mounting, Mounting):
+            raise ParameterError(f"mounting must be a Mounting, got {mounting!r}")
+        self._mounting = mounting
 
     # -- statistics ---------------------------------------------------------
     @property
@@ -455,128 +579,152 @@ class MotionEstimator:
 
         For deliberate time jumps backwards (a looping bag, a simulator reset)."""
         self.last_stamp_s = None
-        self._last_w: np.ndarray | None = None
-        self._last_v: np.ndarray | None = None
-        self._w_dot = np.zeros(3)
-        self._v_dot = np.zeros(3)
+        self._last_w: tuple[float, float, float] | None = None
+        self._last_v: tuple[float, float, float] | None = None
+        self._w_dot: tuple[float, float, float] = _ZERO3
+        self._v_dot: tuple[float, float, float] = _ZERO3
 
     # -- main entry ---------------------------------------------------------
-    def push(self, sample: RawSample) -> MotionSample | Rejection:
+    def push(self, sample: RawSample, stamp_s: float | None = None) -> MotionSample | Rejection:
         """Check ``sample`` and return the IMU's base motion or a :class:`Rejection`.
+
+        ``stamp_s``, if given, is used instead of ``sample.stamp_s`` (as if the
+        sample had been built with it: ``push(s, stamp_s=t)`` equals
+        ``push(dataclasses.replace(s, stamp_s=t))``, without the copy); a
+        ``stamp_s`` that is not a real number is a MISSING_STAMP rejection.
 
         Never raises for any :class:`RawSample`; a rejection leaves the state as it was.
         """
-        with np.errstate(all="ignore"):
-            result = self._check(sample)
-            if result is None:
-                result = self._accept(sample)
-        if isinstance(result, Rejection):
+        if stamp_s is None:
+            stamp = sample.stamp_s if isinstance(sample, RawSample) else None
+        elif type(stamp_s) is float:
+            stamp = stamp_s
+        else:
+            try:
+                stamp = float(stamp_s)
+            except (TypeError, ValueError, OverflowError):
+                stamp = None
+        result = self._check(sample, stamp, stamp_s)
+        if result is None:
+            result = self._accept(sample, stamp)  # type: ignore[arg-type]
+        if type(result) is Rejection:
             self._counts[result.reason] += 1
         else:
             self.accepted += 1
         return result
 
-    def _check(self, s: RawSample) -> Rejection | None:
-        lim = self.limits
+    def _check(self, s: RawSample, stamp: float | None, stamp_s: object) -> Rejection | None:
         if not isinstance(s, RawSample):
             return Rejection(RejectReason.MISSING_DATA, f"not a RawSample: {type(s).__name__}")
-        if s.angular_velocity is None:
+        if stamp is None:  # an explicit stamp_s that is not a number
+            return Rejection(RejectReason.MISSING_STAMP,
+                             f"stamp_s {stamp_s!r} is not a real number")
+        w = s.angular_velocity
+        if w is None:
             return Rejection(RejectReason.MISSING_DATA, "sample has no angular velocity")
-        vectors = {"angular_velocity": s.angular_velocity, "linear_velocity": s.linear_velocity,
-                   "specific_force": s.specific_force, "orientation": s.orientation}
-        if not math.isfinite(s.stamp_s):
-            return Rejection(RejectReason.NON_FINITE, f"stamp {s.stamp_s!r}")
-        for name, vector in vectors.items():
-            if vector is not None and not np.all(np.isfinite(vector)):
-                return Rejection(RejectReason.NON_FINITE, f"{name} {vector.tolist()}")
-        for name, vector, limit in (
-                ("|angular_velocity|", s.angular_velocity, lim.max_angular_rate_rad_s),
-                ("|linear_velocity|", s.linear_velocity, lim.max_speed_m_s),
-                ("|specific_force|", s.specific_force, lim.max_specific_force_m_s2)):
-            if vector is None:
-                continue
-            norm = float(np.linalg.norm(vector))
-            if not norm <= limit:
+        if not _isfinite(stamp):
+            return Rejection(RejectReason.NON_FINITE, f"stamp {stamp!r}")
+        v, f, q = s.linear_velocity, s.specific_force, s.orientation
+        if not _finite3(w):
+            return Rejection(RejectReason.NON_FINITE, f"angular_velocity {list(w)}")
+        if v is not None and not _finite3(v):
+            return Rejection(RejectReason.NON_FINITE, f"linear_velocity {list(v)}")
+        if f is not None and not _finite3(f):
+            return Rejection(RejectReason.NON_FINITE, f"specific_force {list(f)}")
+        if q is not None and not (_finite3(q) and _isfinite(q[3])):
+            return Rejection(RejectReason.NON_FINITE, f"orientation {list(q)}")
+        max_rate, _, max_speed, max_force, _, min_spacing = self._lim
+        norm = _norm3(w)
+        if not norm <= max_rate:
+            return Rejection(RejectReason.ABSURD_MAGNITUDE,
+                             f"|angular_velocity| = {norm:.6g} > {max_rate:.6g}")
+        if v is not None:
+            norm = _norm3(v)
+            if not norm <= max_speed:
                 return Rejection(RejectReason.ABSURD_MAGNITUDE,
-                                 f"{name} = {norm:.6g} > {limit:.6g}")
-        if s.orientation is not None:
-            norm = float(np.linalg.norm(s.orientation))
+                                 f"|linear_velocity| = {norm:.6g} > {max_speed:.6g}")
+        if f is not None:
+            norm = _norm3(f)
+            if not norm <= max_force:
+                return Rejection(RejectReason.ABSURD_MAGNITUDE,
+                                 f"|specific_force| = {norm:.6g} > {max_force:.6g}")
+        if q is not None:
+            x, y, z, qw = q
+            norm = _sqrt(x * x + y * y + z * z + qw * qw)
             if not abs(norm - 1.0) <= _QUATERNION_NORM_TOLERANCE:
                 return Rejection(RejectReason.INVALID_ORIENTATION,
                                  f"quaternion norm {norm:.6g} is not 1")
-        if not s.stamp_s > 0.0:
-            return Rejection(RejectReason.MISSING_STAMP, f"stamp {s.stamp_s!r} s is not > 0")
-        if self.expected_frame_id is not None and s.frame_id is not None:
-            if _normalise_frame(s.frame_id) != self.expected_frame_id:
+        if not stamp > 0.0:
+            return Rejection(RejectReason.MISSING_STAMP, f"stamp {stamp!r} s is not > 0")
+        expected = self.expected_frame_id
+        if expected is not None and s.frame_id is not None:
+            if _normalise_frame(s.frame_id) != expected:
                 return Rejection(RejectReason.FRAME_MISMATCH,
-                                 f"frame_id {s.frame_id!r}, expected {self.expected_frame_id!r}")
-        if self.last_stamp_s is not None:
-            dt = s.stamp_s - self.last_stamp_s
+                                 f"frame_id {s.frame_id!r}, expected {expected!r}")
+        last = self.last_stamp_s
+        if last is not None:
+            dt = stamp - last
             if dt == 0.0:
-                return Rejection(RejectReason.DUPLICATE_STAMP, f"stamp {s.stamp_s!r} s repeated")
+                return Rejection(RejectReason.DUPLICATE_STAMP, f"stamp {stamp!r} s repeated")
             if dt < 0.0:
                 return Rejection(RejectReason.OUT_OF_ORDER,
-                                 f"stamp {s.stamp_s!r} s is {-dt:.9g} s before the last accepted")
-            if dt < lim.min_spacing_s:
+                                 f"stamp {stamp!r} s is {-dt:.9g} s before the last accepted")
+            if dt < min_spacing:
                 return Rejection(RejectReason.FLOOD,
-                                 f"spacing {dt:.3g} s < min_spacing_s {lim.min_spacing_s:.3g} s")
+                                 f"spacing {dt:.3g} s < min_spacing_s {min_spacing:.3g} s")
         return None
 
-    def _gravity(self, s: RawSample) -> np.ndarray:
-        if s.orientation is not None:
-            return gravity_in_body(s.orientation)
-        if self.gravity_mode is GravityMode.ORIENTATION_ELSE_LEVEL:
-            return _WORLD_GRAVITY.copy()
-        return np.zeros(3)
-
-    def _filtered(self, state: np.ndarray, previous: np.ndarray, current: np.ndarray,
-                  dt: float, limit: float) -> tuple[np.ndarray, bool]:
-        raw, clipped = _clip_norm((current - previous) / dt, limit)
-        alpha = dt / (dt + self._tau_s)
-        return state + alpha * (raw - state), clipped
-
-    def _accept(self, s: RawSample) -> MotionSample | Rejection:
-        lim = self.limits
-        w = np.array(s.angular_velocity, dtype=float)
-        if s.specific_force is not None:
+    def _accept(self, s: RawSample, stamp: float) -> MotionSample | Rejection:
+        # Everything here is finite and in range (checked by _check).
+        _, max_accel, _, max_force, max_gap, _ = self._lim
+        w = s.angular_velocity
+        f = s.specific_force
+        if f is not None:
             # Imu: V = 0, dV/dt = f, g = 0, so exactly f reaches the beam.
             v = None
-            velocity, gravity = np.zeros(3), np.zeros(3)
+            velocity = gravity = _ZERO3
         else:
-            v = (np.zeros(3) if s.linear_velocity is None
-                 else np.array(s.linear_velocity, dtype=float))
-            velocity, gravity = v, self._gravity(s)
+            v = _ZERO3 if s.linear_velocity is None else s.linear_velocity
+            velocity = v
+            if s.orientation is not None:
+                gravity = _gravity_floats(s.orientation)
+            elif self.gravity_mode is GravityMode.ORIENTATION_ELSE_LEVEL:
+                gravity = _LEVEL_GRAVITY
+            else:
+                gravity = _ZERO3
 
-        dt = None if self.last_stamp_s is None else s.stamp_s - self.last_stamp_s
-        restarted = dt is None or dt > lim.max_gap_s
+        last = self.last_stamp_s
+        dt = None if last is None else stamp - last
+        restarted = dt is None or dt > max_gap
         saturated = False
         if restarted:
-            w_dot, v_dot = np.zeros(3), np.zeros(3)
+            w_dot = v_dot = _ZERO3
         else:
-            w_dot, clip_w = self._filtered(self._w_dot, self._last_w, w, dt,
-                                           lim.max_angular_accel_rad_s2)
-            saturated |= clip_w
+            alpha = dt / (dt + self._tau_s)
+            w_dot, saturated = _filtered(self._w_dot, self._last_w, w, dt, alpha, max_accel)
             if v is None or self._last_v is None:
-                v_dot = np.zeros(3)
+                v_dot = _ZERO3
             else:
-                v_dot, clip_v = self._filtered(self._v_dot, self._last_v, v, dt,
-                                               lim.max_specific_force_m_s2)
-                saturated |= clip_v
+                v_dot, clip_v = _filtered(self._v_dot, self._last_v, v, dt, alpha, max_force)
+                saturated = saturated or clip_v
 
-        acceleration = np.array(s.specific_force, dtype=float) if v is None else v_dot
-        candidate = (velocity, acceleration, w, w_dot, gravity)
-        if not all(np.all(np.isfinite(x)) for x in candidate):  # defensive: cannot happen
+        out = self._mounting._transform_floats(velocity, f if v is None else v_dot, w, w_dot,
+                                               gravity)
+        # Defensive (cannot happen within the limits): a sum is finite only if
+        # every term is; if it is not, look closer (it may just have overflowed).
+        o0, o1, o2, o3, o4 = out
+        total = (o0[0] + o0[1] + o0[2] + o1[0] + o1[1] + o1[2] + o2[0] + o2[1] + o2[2]
+                 + o3[0] + o3[1] + o3[2] + o4[0] + o4[1] + o4[2])
+        if not _isfinite(total) and not all(_finite3(vector) for vector in out):
             return Rejection(RejectReason.NON_FINITE, "estimate not finite")
-        motion = self.mounting.transform(BaseMotion(
-            velocity=velocity, acceleration=acceleration, angular_velocity=w,
-            angular_acceleration=w_dot, gravity=gravity))
+        motion = BaseMotion.from_finite(*out)
 
         # Commit the state only now that the sample is accepted.
         if restarted and dt is not None:
             self.gap_count += 1
         if saturated:
             self.saturated += 1
-        self.last_stamp_s = s.stamp_s
+        self.last_stamp_s = stamp
         self._last_w, self._w_dot = w, w_dot
-        self._last_v, self._v_dot = v, (v_dot if v is not None else np.zeros(3))
-        return MotionSample(stamp_s=s.stamp_s, motion=motion, restarted=restarted)
+        self._last_v, self._v_dot = v, (_ZERO3 if v is None else v_dot)
+        return MotionSample(stamp_s=stamp, motion=motion, restarted=restarted)

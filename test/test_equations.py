@@ -377,3 +377,19 @@ def test_base_motion_and_drive_validation():
     with pytest.raises(InputError, match="initial_state"):
         simulate_reference(model, np.array([0.0, 1.0]), held_motion(BaseMotion()), drive_forces(None),
                            initial_state=np.zeros(3))
+
+
+def test_base_motion_from_finite_equals_validating_constructor():
+    rng = np.random.default_rng(3)
+    vectors = [tuple(float(x) for x in rng.normal(size=3)) for _ in range(5)]
+    trusted = BaseMotion.from_finite(*vectors)
+    checked = BaseMotion(velocity=vectors[0], acceleration=vectors[1],
+                         angular_velocity=vectors[2], angular_acceleration=vectors[3],
+                         gravity=vectors[4])
+    for name in ("velocity", "acceleration", "angular_velocity", "angular_acceleration",
+                 "gravity"):
+        a, b = getattr(trusted, name), getattr(checked, name)
+        assert a.dtype == b.dtype and a.shape == b.shape == (3,)
+        assert not a.flags.writeable and a.flags.c_contiguous
+        np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(trusted.specific_force, checked.specific_force)

@@ -5,6 +5,7 @@ analytic rigid-body trajectory (attitude and position in a z-up world frame)
 whose body-frame velocities, accelerations and specific force are obtained by
 4th-order central finite differences, with scipy's rotation for the mounting.
 """
+import dataclasses
 import math
 import os
 import random
@@ -532,3 +533,119 @@ def test_import_does_not_load_ros():
     r = subprocess.run([sys.executable, '-c', code], cwd=REPO_ROOT, env=env,
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stdout + r.stderr
+
+
+# --------------------------------------------------------------------------- #
+# Per-sample API: RawSample storage, push(stamp_s=...), the motion it returns
+# --------------------------------------------------------------------------- #
+def test_raw_sample_stores_tuples_of_floats_from_any_sequence():
+    given = (0.5, -1.0, 2.0)
+    s = RawSample(1.0, given, linear_velocity=[1, 2, 3], specific_force=np.array([4.0, 5, 6]),
+                  orientation=(np.float32(0), 0, 0, 1), frame_id='b')
+    assert s.angular_velocity is given  # a tuple of floats is taken as is
+    for value, expected in ((s.linear_velocity, (1.0, 2.0, 3.0)),
+                            (s.specific_force, (4.0, 5.0, 6.0)),
+                            (s.orientation, (0.0, 0.0, 0.0, 1.0))):
+        assert type(value) is tuple and value == expected
+        assert all(type(c) is float for c in value)
+    assert RawSample(2, [0.0, 0.0, 0.0]).stamp_s == 2.0
+    assert type(RawSample(2, (0.0, 0.0, 0.0)).stamp_s) is float
+    with pytest.raises(AttributeError):
+        s.stamp_s = 3.0  # frozen
+    moved = dataclasses.replace(s, stamp_s=5.0)
+    assert moved.stamp_s == 5.0 and moved.angular_velocity == given and moved.frame_id == 'b'
+
+
+@pytest.mark.parametrize('kwargs, match', [
+    (dict(angular_velocity=(1.0, 2.0)), 'angular_velocity must have 3 components'),
+    (dict(angular_velocity=[1.0, 2.0, 3.0, 4.0]), 'angular_velocity must have 3 components'),
+    (dict(angular_velocity=('a', 2.0, 3.0)), 'angular_velocity must be 3 real numbers'),
+    (dict(angular_velocity=(1.0, 2.0, 1j)), 'angular_velocity must be 3 real numbers'),
+    (dict(linear_velocity=[[1.0, 2.0], [3.0]]), 'linear_velocity must be 3 real numbers'),
+    (dict(specific_force=9.8), 'specific_force must have 3 components'),
+    (dict(orientation=(0.0, 0.0, 1.0)), 'orientation must have 4 components'),
+    (dict(stamp_s=None), 'stamp_s must be a real number'),
+    (dict(frame_id=7), 'frame_id must be a str or None'),
+])
+def test_raw_sample_bad_arguments_name_the_field(kwargs, match):
+    args = dict(stamp_s=1.0, angular_velocity=(0.0, 0.0, 0.0))
+    args.update(kwargs)
+    with pytest.raises(InputError, match=match):
+        RawSample(**args)
+
+
+def _motion_values(result):
+    if isinstance(result, Rejection):
+        return result
+    m = result.motion
+    return (result.stamp_s, result.restarted,
+            [getattr(m, n).tolist() for n in ('velocity', 'acceleration', 'angular_velocity',
+                                              'angular_acceleration', 'gravity')])
+
+
+def test_push_with_stamp_equals_push_of_replaced_sample():
+    mounting = Mounting(rotation=MOUNT_Q, lever_arm_m=LEVER)
+    by_stamp = MotionEstimator(mounting=mounting, expected_frame_id='base_link')
+    by_copy = MotionEstimator(mounting=mounting, expected_frame_id='base_link')
+    stamps = [1.0, 1.001, 1.002, 1.002, 1.0015, 1.002 + 1e-7, 0.0, math.nan, 1.5, 1.51, 1.52]
+    for k, t in enumerate(stamps):
+        raw = _twist(123.0, w=(0.1 * k, 0.0, 0.2), v=(1.0 + k * k, 0.0, 0.0),
+                     orientation=quaternion_from_rpy(0.01 * k, 0.0, 0.0))
+        a = by_stamp.push(raw, stamp_s=t)
+        b = by_copy.push(dataclasses.replace(raw, stamp_s=t))
+        assert _motion_values(a) == _motion_values(b)
+        assert (by_stamp.last_stamp_s, by_stamp.counts, by_stamp.gap_count) == \
+            (by_copy.last_stamp_s, by_copy.counts, by_copy.gap_count)
+    assert by_stamp.accepted == 6 and by_stamp.gap_count == 1
+    assert by_stamp.push(_twist(2.0), stamp_s=None).stamp_s == 2.0  # None: the sample's own
+
+
+def test_push_with_a_stamp_that_is_not_a_number_is_rejected():
+    est = MotionEstimator()
+    est.push(_twist(1.0))
+    for bad in ('now', object(), [1.5]):
+        result = est.push(_twist(1.5), stamp_s=bad)
+        assert isinstance(result, Rejection) and result.reason is RejectReason.MISSING_STAMP
+        assert 'stamp_s' in result.detail
+    assert est.counts[RejectReason.MISSING_STAMP] == 3 and est.last_stamp_s == 1.0
+    assert isinstance(est.push(_twist(99.0), stamp_s=2), MotionSample)  # an int is a number
+    assert est.last_stamp_s == 2.0
+
+
+def test_pushed_motion_arrays_are_like_constructed_ones_and_independent():
+    est = MotionEstimator(mounting=Mounting(rotation=MOUNT_Q, lever_arm_m=LEVER))
+    first = est.push(_twist(1.0, w=(0.1, 0.2, 0.3), v=(1.0, 2.0, 3.0)))
+    held = [getattr(first.motion, n).copy() for n in ('velocity', 'angular_velocity')]
+    for k in range(1, 5):
+        later = est.push(_twist(1.0 + 0.01 * k, w=(0.1 * k, 0.0, 0.0), v=(k, 0.0, 0.0)))
+    reference = BaseMotion(**{n: getattr(later.motion, n).tolist() for n in
+                              ('velocity', 'acceleration', 'angular_velocity',
+                               'angular_acceleration', 'gravity')})
+    assert type(later.motion) is BaseMotion
+    assert set(vars(later.motion)) == set(vars(reference))
+    for name, expected in vars(reference).items():
+        value = getattr(later.motion, name)
+        assert isinstance(value, np.ndarray) and value.dtype == np.float64
+        assert value.shape == (3,) and value.flags.c_contiguous
+        assert not value.flags.writeable, name
+        np.testing.assert_array_equal(value, expected)
+    np.testing.assert_array_equal(first.motion.velocity, held[0])  # not overwritten
+    np.testing.assert_array_equal(first.motion.angular_velocity, held[1])
+    np.testing.assert_allclose(later.motion.specific_force, reference.specific_force)
+
+
+def test_limits_and_mounting_can_be_replaced_at_run_time():
+    est = MotionEstimator()
+    assert isinstance(est.push(_twist(1.0, w=(0, 0, 2.0))), MotionSample)
+    est.limits = MotionLimits(max_angular_rate_rad_s=1.0)
+    _assert_rejected(est, _twist(1.01, w=(0, 0, 2.0)), RejectReason.ABSURD_MAGNITUDE)
+    est.mounting = Mounting.from_rpy(0, 0, math.pi / 2)
+    out = est.push(_twist(1.02, w=(0, 0, 0.5), v=(1.0, 0, 0)))
+    np.testing.assert_allclose(out.motion.velocity, (0, -1.0, 0), atol=1e-12)  # IMU x = B y
+    with pytest.raises(ParameterError, match='limits'):
+        est.limits = None
+    with pytest.raises(ParameterError, match='mounting'):
+        est.mounting = 'identity'
+    est.last_stamp_s = None  # as after a node-side restart: the next sample starts afresh
+    out = est.push(_twist(1.03, w=(0, 0, 0.9)))
+    assert out.restarted and np.all(out.motion.angular_acceleration == 0.0)

@@ -10,6 +10,7 @@ force* dV/dt + omega x V - g, which is what an accelerometer at the root reads.
 
 from __future__ import annotations
 
+import struct
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -17,6 +18,8 @@ import numpy as np
 from gyro_sim_ros.physics.validation import finite_vector
 
 _ZERO3 = (0.0, 0.0, 0.0)
+_FIELDS = ("velocity", "acceleration", "angular_velocity", "angular_acceleration", "gravity")
+_PACK15 = struct.Struct("15d").pack
 
 
 def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -52,9 +55,25 @@ class BaseMotion:
     gravity: np.ndarray = field(default=_ZERO3)
 
     def __post_init__(self) -> None:
-        for name in ("velocity", "acceleration", "angular_velocity",
-                     "angular_acceleration", "gravity"):
+        for name in _FIELDS:
             object.__setattr__(self, name, finite_vector(name, getattr(self, name), 3))
+
+    @classmethod
+    def from_finite(cls, velocity: tuple, acceleration: tuple, angular_velocity: tuple,
+                    angular_acceleration: tuple, gravity: tuple) -> "BaseMotion":
+        """Trusted constructor from five 3-tuples of floats the caller has checked finite.
+
+        Stores what the validating constructor stores (float64, shape (3,),
+        C-contiguous, read-only arrays: rows of one array over an immutable
+        buffer) without re-validating: ~1 µs instead of ~25 µs, for the 1 kHz
+        input path of the node (:class:`~gyro_sim_ros.input_motion.MotionEstimator`).
+        """
+        rows = np.frombuffer(_PACK15(*velocity, *acceleration, *angular_velocity,
+                                     *angular_acceleration, *gravity)).reshape(5, 3)
+        motion = object.__new__(cls)
+        for name, row in zip(_FIELDS, rows):
+            object.__setattr__(motion, name, row)
+        return motion
 
     @property
     def origin_acceleration(self) -> np.ndarray:

@@ -29,7 +29,6 @@ stays bounded, the output has a gap; /diagnostics counts ``slips`` and
 
 from __future__ import annotations
 
-import dataclasses
 import gc
 import hashlib
 import inspect
@@ -432,7 +431,7 @@ class GyroNode(Node):
             slip_ns = int(round((model_t - self._last_model_t - step) * 1e9))
             model_t = (ns - (self._origin_ns + slip_ns)) / 1e9
             self.estimator.reset()          # no derivative across the skipped span
-        result = self.estimator.push(dataclasses.replace(raw, stamp_s=model_t))
+        result = self.estimator.push(raw, stamp_s=model_t)
         if isinstance(result, Rejection):
             self._rejected_period += 1
             self.get_logger().warn(
