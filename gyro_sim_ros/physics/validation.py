@@ -48,3 +48,17 @@ def finite_vector(name: str, value: object, length: int) -> np.ndarray:
         raise InputError(f"{name} must be finite, got {array.tolist()}")
     array.setflags(write=False)
     return array
+
+
+def covariance9(name: str, value: object) -> tuple[float, ...]:
+    """A finite 3x3 covariance (or its 9 row-major values) as 9 floats, row-major."""
+    try:
+        matrix = np.array(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{name} must be a 3x3 matrix, got {value!r}") from exc
+    if matrix.shape not in ((3, 3), (9,)):
+        raise InputError(f"{name} must be 3x3 (or 9 row-major values), got shape {matrix.shape}")
+    flat = matrix.reshape(-1)
+    if not np.all(np.isfinite(flat)):
+        raise InputError(f"{name} must be finite, got {flat.tolist()}")
+    return tuple(float(c) for c in flat)

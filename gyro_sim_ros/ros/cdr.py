@@ -55,6 +55,7 @@ import numpy as np
 
 from gyro_sim_ros.errors import InputError
 from gyro_sim_ros.input_motion import RawSample
+from gyro_sim_ros.physics.validation import covariance9
 
 __all__ = [
     "decode_twist_stamped", "decode_twist", "decode_imu", "decode_odometry",
@@ -342,20 +343,6 @@ def _frame_id_field(frame_id: object) -> bytes:
     return struct.pack("<I", len(text) + 1) + text + b"\0" * (1 + _align8(end) - end)
 
 
-def _covariance9(name: str, value: object) -> tuple[float, ...]:
-    """A 3x3 covariance (or 9 row-major values), finite, as a tuple of floats."""
-    try:
-        matrix = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"{name} must be a 3x3 matrix, got {value!r}") from exc
-    if matrix.shape not in ((3, 3), (9,)):
-        raise InputError(f"{name} must be 3x3 (or 9 row-major values), got shape {matrix.shape}")
-    flat = matrix.reshape(-1)
-    if not np.all(np.isfinite(flat)):
-        raise InputError(f"{name} must be finite, got {flat.tolist()}")
-    return tuple(float(c) for c in flat)
-
-
 def _doubles(values: tuple[float, ...]) -> bytes:
     return struct.pack(f"<{len(values)}d", *values)
 
@@ -416,9 +403,9 @@ class ImuEncoder:
     _tail: bytes = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        angular = _covariance9("angular_velocity_covariance", self.angular_velocity_covariance)
+        angular = covariance9("angular_velocity_covariance", self.angular_velocity_covariance)
         linear = (None if self.linear_acceleration_covariance is None else
-                  _covariance9("linear_acceleration_covariance",
+                  covariance9("linear_acceleration_covariance",
                                self.linear_acceleration_covariance))
         head = (_frame_id_field(self.frame_id) + _doubles((0.0,) * 4)   # orientation
                 + _doubles(_UNREPORTED))                                 # its covariance

@@ -51,7 +51,7 @@ from sensor_msgs.msg import Imu
 
 from gyro_sim_ros.errors import InputError
 from gyro_sim_ros.input_motion import RawSample
-from gyro_sim_ros.physics.validation import finite_vector
+from gyro_sim_ros.physics.validation import covariance9, finite_vector
 
 __all__ = [
     "stamp_to_seconds", "stamp_to_nanoseconds", "seconds_to_stamp", "nanoseconds_to_stamp",
@@ -177,19 +177,6 @@ def raw_sample_from_odometry(msg: Odometry) -> RawSample:
 # --------------------------------------------------------------------------- #
 # Output
 # --------------------------------------------------------------------------- #
-def _covariance9(name: str, value: object) -> list[float]:
-    try:
-        matrix = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"{name} must be a 3x3 matrix, got {value!r}") from exc
-    if matrix.shape not in ((3, 3), (9,)):
-        raise InputError(f"{name} must be 3x3 (or 9 row-major values), got shape {matrix.shape}")
-    flat = matrix.reshape(-1)
-    if not np.all(np.isfinite(flat)):
-        raise InputError(f"{name} must be finite, got {flat.tolist()}")
-    return [float(c) for c in flat]
-
-
 def imu_message(stamp: Time | float, frame_id: str, angular_velocity: object,
                 angular_velocity_covariance: object, linear_acceleration: object = None,
                 linear_acceleration_covariance: object = None) -> Imu:
@@ -214,7 +201,7 @@ def imu_message(stamp: Time | float, frame_id: str, angular_velocity: object,
     msg.orientation_covariance = [-1.0] + [0.0] * 8
     wx, wy, wz = (float(c) for c in finite_vector("angular_velocity", angular_velocity, 3))
     msg.angular_velocity.x, msg.angular_velocity.y, msg.angular_velocity.z = wx, wy, wz
-    msg.angular_velocity_covariance = _covariance9("angular_velocity_covariance",
+    msg.angular_velocity_covariance = covariance9("angular_velocity_covariance",
                                                    angular_velocity_covariance)
     if linear_acceleration is None:
         msg.linear_acceleration_covariance = [-1.0] + [0.0] * 8
@@ -224,5 +211,5 @@ def imu_message(stamp: Time | float, frame_id: str, angular_velocity: object,
         msg.linear_acceleration.x, msg.linear_acceleration.y, msg.linear_acceleration.z = ax, ay, az
         msg.linear_acceleration_covariance = (
             [0.0] * 9 if linear_acceleration_covariance is None
-            else _covariance9("linear_acceleration_covariance", linear_acceleration_covariance))
+            else covariance9("linear_acceleration_covariance", linear_acceleration_covariance))
     return msg
