@@ -66,6 +66,7 @@ from gyro_sim_ros.ros import parameters as P
 from gyro_sim_ros.ros.cdr import (ImuEncoder, Vector3StampedEncoder, decode_imu,
                                   decode_odometry, decode_twist, decode_twist_stamped)
 from gyro_sim_ros.ros.diagnostics import NodeHealth, diagnostic_array
+from gyro_sim_ros.ros.throttled_log import ThrottledLog
 
 NODE_NAME = "gyro_node"
 MODEL_T0_NS = 1_000_000_000
@@ -112,6 +113,7 @@ class GyroNode(Node):
         warning = getattr(self._api, "LargeDeflectionWarning", None)
         if warning is not None:     # reported through /diagnostics and throttled logs
             warnings.filterwarnings("ignore", category=warning)
+        self._log = ThrottledLog(self.get_logger(), _THROTTLE_S)
         self._declaring = True
         self._param_rejections = 0
         self._last_param_rejection = ""
@@ -391,8 +393,7 @@ class GyroNode(Node):
             self._process(raw, ns)
         except Exception as exc:  # never let one message take the node down
             self._conversion_errors += 1
-            self.get_logger().error(f"input message dropped: {type(exc).__name__}: {exc}",
-                                    throttle_duration_sec=_THROTTLE_S)
+            self._log.error("dropped", f"input message dropped: {type(exc).__name__}: {exc}")
         elapsed = time.perf_counter() - start
         self._proc_sum += elapsed
         self._proc_n += 1
@@ -434,9 +435,8 @@ class GyroNode(Node):
         result = self.estimator.push(raw, stamp_s=model_t)
         if isinstance(result, Rejection):
             self._rejected_period += 1
-            self.get_logger().warn(
-                f"input rejected ({result.reason.value}): {result.detail}",
-                throttle_duration_sec=_THROTTLE_S)
+            self._log.warning(result.reason.value,
+                              f"input rejected ({result.reason.value}): {result.detail}")
             if slip_ns and self._last_model_t is not None:
                 # state was reset for nothing: make the next sample start afresh too
                 self.estimator.last_stamp_s = None
@@ -445,10 +445,9 @@ class GyroNode(Node):
             self._origin_ns += slip_ns
             self._slips += 1
             self._skipped_ns += slip_ns
-            self.get_logger().warn(
-                f"skipped {slip_ns / 1e9:.3f} s of model time (input gap or the node "
-                f"falling behind real time; max_step_s {self._max_step_s:g} s)",
-                throttle_duration_sec=_THROTTLE_S)
+            self._log.warning("skipped", f"skipped {slip_ns / 1e9:.3f} s of model time (input gap "
+                              f"or the node falling behind real time; max_step_s "
+                              f"{self._max_step_s:g} s)")
         self._accepted_period += 1
         if self._last_model_t is not None:
             dt = model_t - self._last_model_t
@@ -499,12 +498,11 @@ class GyroNode(Node):
         if r.saturated.any():
             self._saturated += 1
             self._saturated_period += 1
-            self.get_logger().warn("sense channel saturated", throttle_duration_sec=_THROTTLE_S)
+            self._log.warning("saturated", "sense channel saturated")
         if r.large_deflection.any():
             self._large += 1
             self._large_period += 1
-            self.get_logger().warn("large beam deflection: outside the linear model",
-                                   throttle_duration_sec=_THROTTLE_S)
+            self._log.warning("large", "large beam deflection: outside the linear model")
 
     def _publish_readings(self, readings, held_motion) -> None:
         if not readings:
@@ -519,8 +517,7 @@ class GyroNode(Node):
                                                r.drive_amplitude_m,
                                                r.sense_amplitude_m))).all():
                 self._non_finite += 1
-                self.get_logger().error("non-finite reading dropped",
-                                        throttle_duration_sec=_THROTTLE_S)
+                self._log.error("non_finite", "non-finite reading dropped")
                 continue
             ns = self._stamp_ns(float(r.stamp_s))
             if ns < 0:
@@ -653,10 +650,9 @@ class GyroNode(Node):
             h = self.health()
             self.pub_diag.publish(diagnostic_array(h, self.get_clock().now().to_msg()))
             if h.received and h.stale:
-                self.get_logger().warn("input stale", throttle_duration_sec=_THROTTLE_S)
+                self._log.warning("stale", "input stale")
         except Exception as exc:
-            self.get_logger().error(f"diagnostics failed: {exc}",
-                                    throttle_duration_sec=_THROTTLE_S)
+            self._log.error("diagnostics", f"diagnostics failed: {exc}")
 
 
 def make_executor():
