@@ -11,7 +11,9 @@ each with rate-relevant output only (tip displacements at 1 kHz) or full raw
 samples (32 per drive period, ~334 per input step). The baseline is the
 reference solver (solve_ivp DOP853, rtol 1e-11) on the same piecewise-constant
 input for a single beam; its accuracy against the engine is printed beside the
-ratio. Run: ``python benchmarks/bench_engine.py [--seconds S]`` (one core).
+ratio. Last, the sensor: ``GyroTriad.update`` (Table 3 preset) per 1 kHz input with the
+motion changing every input, in microseconds per update (mean and 99th percentile after
+warm-up). Run: ``python benchmarks/bench_engine.py [--seconds S]`` (one core).
 """
 
 from __future__ import annotations
@@ -98,6 +100,26 @@ def reference_run(model, edges, track, omega, times):
     return time.perf_counter() - start, out
 
 
+def bench_sensor_triad(updates: int = 3000, warm_up: int = 1500) -> tuple[float, float]:
+    """(mean, p99) microseconds per ``GyroTriad.update`` at 1 kHz, omega and V changing every input."""
+    from gyro_sim_ros.sensor import GyroTriad, SensorConfig
+    triad = GyroTriad(SensorConfig.preset("table3"), seed=0, start_time_s=1.0)
+    motions = [BaseMotion(velocity=(10.0, 0.0, 0.0),
+                          angular_velocity=(0.1 * np.sin(0.01 * k), 0.2, 0.5 + 0.1 * np.sin(0.01 * k)))
+               for k in range(warm_up + updates)]
+    for k in range(warm_up):
+        triad.update(1.0 + (k + 1) * INPUT_PERIOD_S, motions[k])
+    wall = np.empty(updates)
+    clock = time.perf_counter
+    for i in range(updates):
+        k = warm_up + i
+        start = clock()
+        triad.update(1.0 + (k + 1) * INPUT_PERIOD_S, motions[k])
+        wall[i] = clock() - start
+    wall *= 1e6
+    return float(wall.mean()), float(np.percentile(wall, 99))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seconds", type=float, default=1.0, help="simulated seconds per engine case")
@@ -136,6 +158,8 @@ def main() -> None:
     for key, label in ((("batch", 1, True), "batch single raw"), (("stream", 1, True), "streaming single raw"),
                        (("batch", 1, False), "batch single 1 kHz"), (("stream", 3, False), "streaming triad 1 kHz")):
         print(f"ratio {label:24s} / reference: {results[key] / ref_speed:10.0f}x")
+    mean, p99 = bench_sensor_triad()
+    print(f"sensor GyroTriad.update, 1 kHz, changing motion: {mean:.1f} us per update (p99 {p99:.1f} us)")
 
 
 if __name__ == "__main__":

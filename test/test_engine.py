@@ -178,6 +178,20 @@ def test_repeated_inputs_reuse_the_decomposition(model):
     assert engine.bank.cache.misses == 1 and engine.bank.cache.hits == 19
 
 
+def test_each_step_makes_fresh_state_arrays(model):
+    """A step (one kernel call with numba) leaves arrays handed out before it unchanged."""
+    engine = BeamEngine(model, DriveInput((0, 1e-8), OMEGA0))
+    motion = BaseMotion(angular_velocity=(1.0, 0.5, 0.2), acceleration=(0.0, 1.0, 0.0))
+    engine.step(1e-3, motion)
+    before = engine.state
+    copy = before.copy()
+    tips = engine.step(1e-3, motion, sample_offsets_s=[0.0, 5e-4])
+    again = engine.step(1e-3, motion, sample_offsets_s=[0.0, 5e-4])
+    assert_array_equal(before, copy)
+    assert not np.array_equal(engine.state, copy) and not np.array_equal(tips, again)
+    assert engine.bank.cache.misses == 1 and engine.bank.cache.hits == 2
+
+
 def test_defective_system_falls_back_to_the_exact_exponential():
     """Q = 0.5 makes each mode critically damped: A has Jordan blocks."""
     critical = BeamModel.build(TABLE1, 1, damping=ModalDamping.uniform(0.5))

@@ -197,3 +197,74 @@ def test_environment_switch(monkeypatch):
     monkeypatch.delenv("GYRO_SIM_NO_NUMBA")
     assert operators._kernel_module() is not False
     assert operators._kernel_module(False) is False
+
+
+def test_linear_map_is_the_einsum_bit_for_bit():
+    """kernels.linear_map (the fused step's feature rows and map) = einsum(_features, matrix)."""
+    from gyro_sim_ros.physics import kernels
+    rng = np.random.default_rng(11)
+    form = FirstOrderForm(model_for(2, True, True))
+    matrix = form.linear.matrix
+    for count in (1, 3, 5):
+        w, dw = random_rates(rng, count, True)
+        tip, specific = rng.normal(size=(count, 2)) * 1e-9, rng.normal(size=(count, 3)) * 10
+        amplitude = rng.normal(size=(count, 2)) * 1e-9
+        tip[0] = 0.0
+        specific[-1, 1] = -0.0
+        out = np.empty((count, matrix.shape[1]))
+        kernels.linear_map(w, dw, tip, specific, amplitude, matrix, out)
+        expected = np.einsum("bf,fm->bm", _features(w, dw, tip, specific, amplitude), matrix)
+        assert np.array_equal(out, expected) and np.array_equal(np.signbit(out), np.signbit(expected))
+
+
+@pytest.mark.parametrize("damped", [False, True])
+def test_bank_kernel_step_keeps_the_cache_books(monkeypatch, damped):
+    """BeamBank steps through kernels.bank_advance: the same tips, states and OperatorCache
+    counts as the numpy path, over repeated inputs (hits), springs (eigen-decomposition),
+    a near-resonant drive (the exprel path) and grid sampling (BeamBank._advance)."""
+    from gyro_sim_ros.physics import engine
+    model = model_for(2, damped, True)
+    rng = np.random.default_rng(9)
+    w, dw = random_rates(rng, 3, False)
+    inputs = StepInputs(w, dw, rng.uniform(-10, 10, (3, 3)), rng.normal(size=(3, 2)) * 1e-9)
+    sprung = StepInputs(w, dw, inputs.specific_force, inputs.tip_force_n, np.tile([0.01, 0.02], (3, 1)))
+    amplitude = np.tile([0.0, 1e-10], (3, 1))
+    form = FirstOrderForm(model)
+
+    def run():
+        bank = BeamBank(model, 3, cache_entries=4)
+        out = []
+        for k in range(24):
+            step = (sprung if k in (5, 6) else inputs if k % 3
+                    else StepInputs(*random_rates(rng_run, 3, k % 2 == 0), inputs.specific_force))
+            omega = np.full(3, OMEGA0)
+            if k == 9:                            # drive at a rate of the step's operator: exprel path
+                omega = bank.cache._get(step.angular_velocity, step.angular_acceleration,
+                                        step.spring_n_per_m).rates[:, 0].imag.copy()
+            out.append(bank.step(H, step, BankDrive(amplitude, omega, np.full(3, 0.1 * k)),
+                                 np.linspace(0, H, 30, endpoint=False)))
+            states = bank.states
+            tips, carrier = bank._advance(H / 2, step.angular_velocity, step.angular_acceleration,
+                                          step.specific_force, step.tip_force_n, step.spring_n_per_m, amplitude,
+                                          omega, np.full(3, 0.2 * k), grid=(1e-6, H / 40, 20))
+            assert bank.states is not states          # fresh state arrays, never stepped in place
+            out += [tips, carrier.real, carrier.imag]
+        cache = bank.cache
+        return out, bank.states, (cache.hits, cache.misses, cache.closed_form)
+
+    monkeypatch.setattr(operators, "_KERNELS", False)
+    rng_run = np.random.default_rng(1)
+    slow, states_s, books_s = run()
+    kernels = pytest.importorskip("gyro_sim_ros.physics.kernels")
+    monkeypatch.setattr(operators, "_KERNELS", kernels)
+    rng_run = np.random.default_rng(1)
+    exprel = []
+    numpy_half = engine._propagate_half_numpy
+    monkeypatch.setattr(engine, "_propagate_half_numpy", lambda *a: exprel.append(1) or numpy_half(*a))
+    fast, states_f, books_f = run()
+    assert exprel                                  # near-resonant steps took the exprel path
+    assert books_f == books_s and books_s[0] > 0 and books_s[2] > 0
+    for a, b in zip(fast, slow):
+        close(a, b, "tips / carrier")
+    close(states_f, states_s, "end states")
+    assert form.linear.blocks is not None

@@ -1,17 +1,21 @@
-"""The numba kernel of the signal chain (gyro_sim_ros/sensor/kernels.py) against the numpy path."""
+"""The numba kernels of the signal chain and the triad (gyro_sim_ros/sensor/kernels.py) against the numpy path."""
 
 import math
+import warnings
 
 import numpy as np
 import pytest
 
 pytest.importorskip("numba")
 
-from gyro_sim_ros.physics.motion import BaseMotion
-from gyro_sim_ros.sensor.calibration import calibrate
-from gyro_sim_ros.sensor.chain import SensorChain
-from gyro_sim_ros.sensor.config import DriveConfig, ElectronicsConfig, SensorConfig
-from gyro_sim_ros.sensor.triad import GyroTriad
+from gyro_sim_ros.physics.motion import BaseMotion  # noqa: E402
+from gyro_sim_ros.physics.operators import _kernel_module as engine_kernels  # noqa: E402
+from gyro_sim_ros.sensor import kernels as sensor_kernels  # noqa: E402
+from gyro_sim_ros.sensor.calibration import calibrate  # noqa: E402
+from gyro_sim_ros.sensor.chain import SensorChain, bit_generator_pointers  # noqa: E402
+from gyro_sim_ros.sensor.config import (DeviceConfig, DriveConfig, ElectronicsConfig,  # noqa: E402
+                                        MountingConfig, NoiseConfig, SensorConfig)
+from gyro_sim_ros.sensor.triad import GyroTriad, LargeDeflectionWarning  # noqa: E402
 
 RTOL = 1e-12
 
@@ -88,3 +92,180 @@ def test_chain_numba_matches_numpy_irregular_steps(mode):
         _close(getattr(chains[0], name), getattr(chains[1], name), name)
     assert np.array_equal(chains[0].ready_run, chains[1].ready_run)
     assert clipped > 0
+
+
+# --------------------------------------------------------------------------- the fused kernels
+FIELDS = ("rate_rad_s", "in_phase", "quadrature", "true_rate_rad_s", "drive_amplitude_m", "sense_amplitude_m")
+FLAGS = ("drive_ready", "saturated", "large_deflection")
+
+
+@pytest.mark.parametrize("bit_generator", [np.random.PCG64, np.random.MT19937, np.random.Philox, np.random.SFC64])
+def test_kernel_normals_are_the_generators(bit_generator):
+    """standard_normal_into draws what Generator.standard_normal draws (tails included) and
+    moves the Generator on the same way."""
+    ours, theirs = np.random.Generator(bit_generator(5)), np.random.Generator(bit_generator(5))
+    pointers = bit_generator_pointers(ours)
+    for size in (1, 516, 300_000):          # ~0.7 % of draws leave the ziggurat's fast path
+        out = np.empty(size)
+        sensor_kernels.standard_normal_into(pointers, out)
+        assert np.array_equal(out, theirs.standard_normal(size))
+    assert np.array_equal(ours.standard_normal(8), theirs.standard_normal(8))
+    assert not bit_generator_pointers(None).any() and not bit_generator_pointers(np.random.RandomState(0)).any()
+
+
+def _triad_pair(config, seed=3):
+    calibration = calibrate(config, rates_rad_s=[0.0, 1.0, -1.0], settle_s=0.1)
+    triads = []
+    for use_numba in (False, True):
+        triad = GyroTriad(config, seed=seed, start_time_s=0.5, calibration=calibration)
+        triad.chain.use_numba = use_numba
+        triads.append(triad)
+    return triads
+
+
+def _assert_same_readings(ra, rb):
+    assert len(ra) == len(rb)
+    for x, y in zip(ra, rb):
+        assert x.stamp_s == y.stamp_s and type(y.stamp_s) is float
+        for name in FIELDS:
+            _close(getattr(x, name), getattr(y, name), name)
+            assert getattr(y, name).dtype == np.float64 and getattr(y, name).shape == (3,)
+        for name in FLAGS:
+            assert np.array_equal(getattr(x, name), getattr(y, name)), name
+            assert getattr(y, name).dtype == bool
+
+
+def _assert_same_state(triads):
+    for (ta, a2, a3), (tb, b2, b3) in zip(triads[0].raw_tips(), triads[1].raw_tips()):
+        assert np.array_equal(ta, tb)
+        _close(a2, b2, "u2")
+        _close(a3, b3, "u3")
+    assert triads[0].counters == triads[1].counters
+    ca, cb = (t.chain for t in triads)
+    for name in ("force", "omega", "theta", "agc_integral", "pll_integral", "phase_error", "z_drive", "z_ref",
+                 "z_sense"):
+        _close(getattr(ca, name), getattr(cb, name), name)
+    assert np.array_equal(ca.ready_run, cb.ready_run) and np.array_equal(ca.ready, cb.ready)
+    _close(ca.bank.states, cb.bank.states, "engine states")
+    for name in ("turn_on", "gm", "walk"):
+        _close(getattr(triads[0].bias, name), getattr(triads[1].bias, name), name)
+    assert triads[0].chain.rng.bit_generator.state == triads[1].chain.rng.bit_generator.state
+    assert triads[0].bias.rng.bit_generator.state == triads[1].bias.rng.bit_generator.state
+
+
+def test_triad_kernel_matches_numpy_with_mounting_springs_and_irregular_stamps():
+    """Misaligned beams with lever arms, electrostatic springs switched on mid-run (every engine
+    step then takes the numpy eigen-decomposition), several sub-steps and ODR instants per
+    update, repeated stamps: the kernel path against the numpy path."""
+    mounting = MountingConfig(misalignment_rad=((1e-3, 0.0, 2e-3), (0.0, -1e-3, 0.0), (3e-4, 0.0, 0.0)),
+                              lever_arm_m=((0.01, 0.0, 0.0), (0.0, 0.02, 0.0), (0.0, 0.0, -0.01)))
+    triads = _triad_pair(SensorConfig(mounting=mounting))
+    stamp = 0.5
+    steps = [1e-3, 0.4e-3, 2.5e-3, 0.0, 1e-3, 3.3e-3, 0.7e-3]
+    for i in range(260):
+        stamp += steps[i % len(steps)]
+        if i == 200:
+            assert triads[1].drive_ready.all()          # locked before the springs detune the drive
+            for t in triads:
+                t.set_electrostatic_springs(0.01, 0.02)
+        motion = BaseMotion(velocity=(10.0, 0.0, 1.0), acceleration=(0.0, 0.3 * math.cos(0.02 * i), 0.0),
+                            angular_velocity=(0.1 * math.sin(0.01 * i), 0.2, 0.5),
+                            angular_acceleration=(0.01, 0.0, 0.0), gravity=(0.0, 0.0, -9.81))
+        ra, rb = (t.update(stamp, motion) for t in triads)
+        _assert_same_readings(ra, rb)
+        _assert_same_state(triads)
+
+
+def test_triad_kernel_near_resonant_steps_take_the_numpy_engine(monkeypatch):
+    """A high-Q drive mode locked at resonance: |i omega - lambda| h < 0.03, so the engine steps
+    go through the exprel path of the numpy propagation; the rest stays in the kernel."""
+    config = SensorConfig(device=DeviceConfig(quality_factor_drive=20000.0))
+    triads = _triad_pair(config)
+    calls = []
+    original = triads[1].chain._engine_numpy
+    monkeypatch.setattr(triads[1].chain, "_engine_numpy", lambda *a: calls.append(1) or original(*a))
+    for i in range(150):
+        ra, rb = (t.update(0.5 + (i + 1) * 1e-3, BaseMotion(angular_velocity=(0.2, 0.0, 0.1))) for t in triads)
+        _assert_same_readings(ra, rb)
+    _assert_same_state(triads)
+    assert len(calls) > 50
+
+
+def test_triad_kernel_warns_and_counts_like_numpy():
+    """Large deflections (warnings, counts), ADC clipping and range saturation in both paths."""
+    config = SensorConfig(drive=DriveConfig(amplitude_setpoint_m=24e-6),
+                          electronics=ElectronicsConfig(drive_adc_full_scale_m=50e-6, sense_adc_full_scale_m=3e-9),
+                          noise=NoiseConfig.none())
+    triads = _triad_pair(config)
+    caught = []
+    for triad in triads:
+        with warnings.catch_warnings(record=True) as record:
+            warnings.simplefilter("always")
+            out = triad.hold(BaseMotion(angular_velocity=(30.0, -0.5, 0.2)), 0.25)
+        caught.append([(str(w.message), w.filename) for w in record
+                       if issubclass(w.category, LargeDeflectionWarning)])
+        triad.readings = out
+    assert caught[0] == caught[1] and caught[1]
+    _assert_same_readings(triads[0].readings, triads[1].readings)
+    counters = triads[1].counters
+    assert counters == triads[0].counters
+    assert counters["large_deflections"] and counters["adc_clips"] and counters["saturations"]
+
+
+def test_triad_kernel_readings_own_their_fields():
+    """The fields of kernel-path readings are distinct arrays: writing one changes no other."""
+    triad = GyroTriad(SensorConfig.preset("table3"), seed=1)
+    triad.chain.use_numba = True
+    out = triad.hold(BaseMotion(angular_velocity=(0.1, 0.0, 0.0)), 0.05)
+    assert triad.chain._kernels
+    before = [[getattr(r, name).copy() for name in FIELDS + FLAGS] for r in out]
+    out[10].rate_rad_s[:] = 7.0
+    out[10].saturated[:] = True
+    for i, reading in enumerate(out):
+        for name, value in zip(FIELDS + FLAGS, before[i]):
+            if i != 10 or name not in ("rate_rad_s", "saturated"):
+                assert np.array_equal(getattr(reading, name), value), (i, name)
+
+
+
+def test_triad_copies_run_on_like_the_original():
+    """deepcopy / pickle of a running triad (kernel path): the copy makes its own kernel setup
+    (Generator addresses, arenas) and continues exactly as the original, which it does not touch."""
+    import copy
+    import pickle
+    triad = GyroTriad(SensorConfig.preset("table3"), seed=4)
+    triad.chain.use_numba = True
+    motion = BaseMotion(angular_velocity=(0.1, 0.2, 0.3))
+    triad.hold(motion, 0.03)
+    copies = [copy.deepcopy(triad), pickle.loads(pickle.dumps(triad))]
+    expected = triad.hold(motion, 0.03)
+    for other in copies:
+        _assert_same_readings(expected, other.hold(motion, 0.03))
+        assert other.chain._fused[0][0] is not triad.chain._fused[0][0]
+
+
+@pytest.mark.parametrize("fast", [True, False])
+def test_chain_kernel_with_the_numpy_engine_matches_numpy(fast):
+    """The sensor kernel with every engine step in numpy (``cache.fast`` False: no closed form;
+    the draws then made by numpy before the kernel) or in the kernel, against the numpy chain."""
+    config = SensorConfig(electronics=ElectronicsConfig(sense_adc_full_scale_m=2e-9))
+    chains = []
+    for use_numba in (False, True):
+        chain = SensorChain(config, 3, np.random.default_rng(5))
+        chain.use_numba = use_numba
+        chain.bank.cache.fast = fast
+        chains.append(chain)
+    w = np.array([[2.0, 0.1, 0.0], [-1.5, 0.0, 0.2], [0.3, 0.3, 0.3]])
+    f = np.array([[0.0, 0.0, 9.8], [0.0, 9.8, 0.0], [1.0, 0.0, 0.0]])
+    end = 0.0
+    for i in range(80):
+        end += (1e-3, 2.2e-3, 0.3e-3)[i % 3]
+        oa, ob = (c.advance(end, w, np.zeros((3, 3)), f) for c in chains)
+        assert np.array_equal(oa.stamps, ob.stamps) and np.array_equal(oa.raw_t, ob.raw_t)
+        for name in ("z_rel", "drive_amplitude", "sense_amplitude", "max_deflection", "raw_u"):
+            _close(getattr(oa, name), getattr(ob, name), name)
+        for name in ("ready", "adc_clipped"):
+            assert np.array_equal(getattr(oa, name), getattr(ob, name)), name
+    closed = fast and bool(engine_kernels())      # (GYRO_SIM_NO_NUMBA=1: the engine in numpy anyway)
+    assert chains[1]._fused[1] is closed and chains[1]._numpy_draws is not closed
+    assert chains[0].rng.bit_generator.state == chains[1].rng.bit_generator.state

@@ -37,3 +37,38 @@ def resolve_kernels(cached: ModuleType | bool | None, module_name: str,
     if not use_numba:
         return False, cached
     return importlib.import_module(module_name), cached
+
+
+def refresh_stale_caches(module_name: str, dispatchers: list, dependencies: list[str]) -> bool:
+    """Flush the on-disk numba cache of ``dispatchers`` when a file in ``dependencies`` changed.
+
+    Numba's cache (``cache=True``) follows a function's own source file only: machine code
+    that compiled in functions or constants of another file stays in use after that file
+    changes. Kernel modules call this at import with the files they take code or constants
+    from; a stamp of those files is kept beside the cache (``<module>.deps``) and, when it
+    differs, every dispatcher is flushed (recompiled on its first call). Returns True if so.
+    """
+    try:
+        stamp = ";".join(f"{os.path.basename(path)}:{os.stat(path).st_mtime_ns}:{os.stat(path).st_size}"
+                         for path in dependencies)
+    except OSError:
+        return False
+    folder = dispatchers[0].stats.cache_path if dispatchers else None
+    if folder is None:
+        return False
+    marker = os.path.join(folder, f"{module_name}.deps")
+    try:
+        with open(marker, encoding="utf-8") as handle:
+            if handle.read() == stamp:
+                return False
+    except OSError:
+        pass
+    for dispatcher in dispatchers:
+        dispatcher.recompile()               # nothing compiled yet: drops the cached overloads
+    try:
+        os.makedirs(folder, exist_ok=True)
+        with open(marker, "w", encoding="utf-8") as handle:
+            handle.write(stamp)
+    except OSError:
+        pass
+    return True

@@ -4,8 +4,11 @@ A ``BeamBank`` holds B beams of one model (B = 3 for a triad) and advances them 
 steps in which the base motion, static tip forces and drive amplitude/frequency are
 held: any step length, zero included, solved exactly (``propagation.py``) with step
 operators from ``operators.py``, cached by the inputs that set A, so repeated inputs
-cost no new decomposition. ``BeamEngine`` is the one-beam, open-loop-drive
-convenience; ``track.simulate_track`` is the batch path for a known history.
+cost no new decomposition. With numba, a step of a decoupled bank is one kernel call
+(``kernels.bank_advance``: feature rows, closed-form operator, propagation; the same
+operations as the numpy code, which stays the reference and takes every step the closed
+form does not cover). ``BeamEngine`` is the one-beam, open-loop-drive convenience;
+``track.simulate_track`` is the batch path for a known history.
 """
 
 from __future__ import annotations
@@ -21,8 +24,8 @@ from gyro_sim_ros.physics.forces import TipForces
 from gyro_sim_ros.physics.motion import BaseMotion
 from gyro_sim_ros.physics.validation import finite_vector, positive_int, real_scalar
 from gyro_sim_ros.physics.first_order import FirstOrderForm, _features
-from gyro_sim_ros.physics.operators import OperatorCache, _HalfOperator
-from gyro_sim_ros.physics.propagation import _propagate_half, propagate
+from gyro_sim_ros.physics.operators import OperatorCache, _HalfOperator, _kernel_module, closed_form_kernel_ready
+from gyro_sim_ros.physics.propagation import _REGULAR, _propagate_half, _propagate_half_numpy, propagate
 
 _NO_FORCES = TipForces()
 
@@ -175,6 +178,10 @@ class BeamBank:
         if states.shape != shape or not np.all(np.isfinite(states)):
             raise InputError(f"initial_states must be finite with shape {shape}")
         self.states = states
+        linear = self.form.linear
+        # kernel path (decoupled banks): scratch of kernels.bank_advance, made on first use
+        self._kernel_ready = closed_form_kernel_ready(self.count, linear)
+        self._kernel_scratch = None
 
     def step(self, duration_s: float, inputs: StepInputs, drive: BankDrive | None = None,
              sample_offsets_s: np.ndarray | None = None) -> np.ndarray:
@@ -208,8 +215,8 @@ class BeamBank:
             phase0 = np.zeros(self.count)
         else:
             amplitude = _stacked("drive amplitude_n", drive.amplitude_n, 2, self.count)
-            omega = np.broadcast_to(np.asarray(drive.frequency_rad_s, dtype=float), (self.count,))
-            phase0 = np.broadcast_to(np.asarray(drive.phase0_rad, dtype=float), (self.count,))
+            omega = _per_beam(drive.frequency_rad_s, self.count)
+            phase0 = _per_beam(drive.phase0_rad, self.count)
         tips, _ = self._advance(duration, inputs.angular_velocity, inputs.angular_acceleration,
                                 inputs.specific_force, inputs.tip_force_n, inputs.spring_n_per_m,
                                 amplitude, omega, phase0, offsets=offsets)
@@ -218,13 +225,21 @@ class BeamBank:
     def _advance(self, duration: float, w: np.ndarray, dw: np.ndarray, specific: np.ndarray,
                  tip: np.ndarray, spring: np.ndarray, amplitude: np.ndarray, omega: np.ndarray,
                  phase0: np.ndarray, offsets: np.ndarray | None = None,
-                 grid: tuple[float, float, int] | None = None) -> tuple[np.ndarray, np.ndarray | None]:
+                 grid: tuple[float, float, int] | None = None,
+                 use_kernel: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
         """:meth:`step` on validated float arrays (B, .) and a duration > 0 (no checks).
 
         Samples at ``offsets`` (K,) or on ``grid`` = (first, spacing, count), offsets
         first + j spacing; with a grid the drive carrier exp(i (phase0 + omega tau_j))
-        (B, K) is returned too (else None).
+        (B, K) is returned too (else None). ``use_kernel`` False: the numpy code only.
         """
+        if use_kernel and self._kernel_ready and self.cache.fast:
+            kernels = _kernel_module()
+            if kernels:
+                done = self._advance_kernel(kernels, duration, w, dw, specific, tip, spring, amplitude, omega,
+                                            phase0, offsets, grid)
+                if done is not None:
+                    return done
         form = self.form
         linear = form.linear
         # einsum, not BLAS: row by row the same sums whatever B (bank = B single beams, bit for bit)
@@ -243,6 +258,73 @@ class BeamBank:
             tips, new_states = propagate(form, operator, self.states, b, g, omega, phase0,
                                          offsets, duration)
             carrier = None if grid is None else np.exp(1j * (phase0[:, None] + omega[:, None] * offsets))
+        self.states = new_states
+        self.time_s += duration
+        return tips, carrier
+
+    def _advance_kernel(self, kernels, duration, w, dw, specific, tip, spring, amplitude, omega, phase0,
+                        offsets, grid):
+        """:meth:`_advance` in one ``kernels.bank_advance`` call, with the operator cache kept as
+        ``OperatorCache._get`` keeps it; None: take the numpy code (nothing changed)."""
+        cache = self.cache
+        key = w.tobytes() + dw.tobytes() + spring.tobytes()
+        operator = cache._entries.get(key)
+        if operator is not None and not isinstance(operator, _HalfOperator):
+            return None                            # an eigen-decomposition: the numpy propagation
+        scratch = self._kernel_scratch
+        if scratch is None:
+            linear = self.form.linear
+            scratch = self._kernel_scratch = (
+                np.ascontiguousarray(linear.matrix, dtype=float), linear.n_coeffs,
+                np.ascontiguousarray(linear.scales, dtype=float), np.ascontiguousarray(linear.blocks, dtype=np.int64),
+                np.ascontiguousarray(linear.tip_output, dtype=float), np.zeros((self.count, 8)), np.zeros(2))
+        matrix, n_coeffs, scales, blocks, tip_output, key_scratch, info = scratch
+        states = self.states
+        count, size = states.shape
+        half = size // 2
+        if operator is None:
+            mode = kernels.OP_BUILD
+            packed = np.empty((count, 2 * size + 4, half), dtype=complex)
+        else:
+            mode = kernels.OP_GIVEN
+            packed = operator.packed if operator.packed is not None else operator.packed_form()
+            info[1] = operator.min_rate
+        if grid is None:
+            n_samples = offsets.shape[0]
+            first = spacing = 0.0
+            carrier = None
+            carrier_out = _NO_CARRIER
+        else:
+            first, spacing, n_samples = float(grid[0]), float(grid[1]), int(grid[2])
+            carrier = carrier_out = np.empty((count, n_samples), dtype=complex)
+            offsets = _NO_OFFSETS
+        tips = np.empty((count, n_samples, 2))
+        new_states = np.empty((count, size))
+        status = kernels.bank_advance(matrix, n_coeffs, scales, blocks, tip_output, self.form.undamped,
+                                      _c(w), _c(dw), _c(tip), _c(specific), _c(amplitude), _c(spring), _c(omega),
+                                      _c(phase0), float(duration), _c(offsets), grid is not None, first, spacing,
+                                      n_samples, _REGULAR, mode, packed, key_scratch, info, states, new_states,
+                                      tips, carrier_out)
+        if status == kernels.BANK_NO_CLOSED_FORM:
+            return None                            # (a miss: numpy's _get builds the eigen-solution)
+        if operator is None:                       # the bookkeeping of OperatorCache._get
+            cache.misses += 1
+            cache.closed_form += 1
+            operator = _HalfOperator.__new__(_HalfOperator)
+            operator.packed = packed
+            operator.min_rate = float(info[1])
+            cache._entries[key] = operator
+            if len(cache._entries) > cache.max_entries:
+                cache._entries.popitem(last=False)
+        else:
+            cache.hits += 1
+            cache._entries.move_to_end(key)
+        if status == kernels.BANK_IRREGULAR:      # near-resonant: the exprel path in numpy
+            linear = self.form.linear
+            out = np.einsum("bf,fm->bm", _features(w, dw, tip, specific, amplitude), linear.matrix)
+            tips, new_states, carrier = _propagate_half_numpy(
+                operator, states, out[:, n_coeffs:n_coeffs + size], out[:, n_coeffs + size:], omega, phase0,
+                duration, None if grid is not None else offsets, grid)
         self.states = new_states
         self.time_s += duration
         return tips, carrier
@@ -290,6 +372,26 @@ class BeamEngine:
         return self.step(time_s - self.time_s, motion, forces, offsets)
 
 
+_NO_OFFSETS = np.zeros(0)
+_NO_CARRIER = np.zeros((0, 0), dtype=complex)
+
+
+def _c(array: np.ndarray) -> np.ndarray:
+    """``array`` as a C-contiguous float64 array (the kernels' layout; no copy if it is one)."""
+    if array.dtype == _FLOAT and array.flags.c_contiguous:
+        return array
+    return np.ascontiguousarray(array, dtype=float)
+
+
+_FLOAT = np.dtype(float)
+
+
+def _per_beam(value, count: int) -> np.ndarray:
+    """``value`` as float (count,): as given when it has that shape, else broadcast (read-only)."""
+    array = np.asarray(value, dtype=float)
+    return array if array.shape == (count,) else np.broadcast_to(array, (count,))
+
+
 def raw_sample_times(start_s: float, end_s: float, spacing_s: float, origin_s: float = 0.0) -> np.ndarray:
     """Times origin + j * spacing in [start, end): the global raw-sample grid of a step."""
     spacing = real_scalar("spacing_s", spacing_s, positive=True)
@@ -303,7 +405,10 @@ def check_offsets(offsets: np.ndarray | None, duration: float) -> np.ndarray:
     if offsets is None:
         return np.zeros(0)
     offsets = np.asarray(offsets, dtype=float).reshape(-1)
-    if not np.all(np.isfinite(offsets)) or np.any(offsets < 0.0) or np.any(offsets > duration * (1 + 1e-12) + 1e-15):
+    if not offsets.size:
+        return np.zeros(0)
+    low, high = offsets.min(), offsets.max()          # NaN in either when any is NaN: rejected
+    if not (low >= 0.0 and high <= duration * (1 + 1e-12) + 1e-15):
         raise InputError("sample offsets must be finite and within [0, duration]")
     return np.clip(offsets, 0.0, duration)
 

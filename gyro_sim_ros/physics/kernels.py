@@ -11,17 +11,20 @@ the kernels report it and the callers take the numpy path.
 
 Dispatch (and GYRO_SIM_NO_NUMBA=1) is in ``operators._kernel_module``: this module, and
 numba, are imported on the first step, not with the package; ``cache=True`` compiles in
-the first process and later ones load the machine code from ``__pycache__``.
+the first process and later ones load the machine code from ``__pycache__`` (flushed when
+operators.py, whose constants are compiled in, changes: ``acceleration.refresh_stale_caches``).
 """
 
 from __future__ import annotations
 
 import cmath
 import math
+import os
 
 import numba
 import numpy as np
 
+from gyro_sim_ros.physics.acceleration import refresh_stale_caches
 from gyro_sim_ros.physics.operators import _CONDITION_FAST, _FIXED_POINT_MIN, _OSCILLATORY
 
 _ITERATIONS = _FIXED_POINT_MIN   # == _FIXED_POINT_MAX (checked by the caller)
@@ -64,12 +67,20 @@ def closed_form_operator(coeffs, scales, blocks, tip_output, conservative, use_c
     tip_vectors (2 rows); rates; -1 / rates] (one buffer: one allocation, one boxing);
     ok False means: use the eigen-decomposition (packed then undefined).
     """
+    packed = np.empty((coeffs.shape[0], 2 * tip_output.shape[1] + 4, 2 * blocks.shape[0]), dtype=np.complex128)
+    ok, min_rate = closed_form_into(coeffs, scales, blocks, tip_output, conservative, use_conservative, packed)
+    return ok, min_rate, packed
+
+
+@numba.njit(cache=True)
+def closed_form_into(coeffs, scales, blocks, tip_output, conservative, use_conservative, packed):
+    """:func:`closed_form_operator` into ``packed`` (B, 2 s + 4, m), overwritten: (ok, min |rate|)."""
     count = coeffs.shape[0]
     n_blocks = blocks.shape[0]
     half = 2 * n_blocks
     size = tip_output.shape[1]
     lanes = count * half
-    packed = np.zeros((count, 2 * size + 4, half), dtype=np.complex128)
+    packed[...] = 0j
     vectors = packed[:, :size]
     inverse_t = packed[:, size:2 * size]
     tip_vectors = packed[:, 2 * size:2 * size + 2]
@@ -122,7 +133,7 @@ def closed_form_operator(coeffs, scales, blocks, tip_output, conservative, use_c
             mu_all[lane] = new
             r_all[lane] = r
     if not (delta4 <= 2e-15 or (delta4 <= 1e-13 and delta4 <= 1e-3 * delta3)):
-        return False, 0.0, packed
+        return False, 0.0
     min_rate = math.inf
     for lane in range(lanes):
         beam = lane // half
@@ -153,10 +164,10 @@ def closed_form_operator(coeffs, scales, blocks, tip_output, conservative, use_c
         norm = l0 * x0 + l1 * x1 + mu * (z0 * x0 + z1 * x1)
         modulus = abs(mu)
         if not (mu.imag >= _OSCILLATORY * modulus):
-            return False, 0.0, packed
+            return False, 0.0
         if not ((abs(x0) + abs(x1)) * (abs(z0) + abs(z1)) * (1.0 + modulus * modulus)
                 < _CONDITION_FAST * abs(norm)):
-            return False, 0.0, packed
+            return False, 0.0
         if use_conservative and conservative[beam] and abs(mu.real) < 1e-9 * modulus:
             mu = complex(0.0, mu.imag)
         omega = complex(scales[k], 0.0)
@@ -187,7 +198,7 @@ def closed_form_operator(coeffs, scales, blocks, tip_output, conservative, use_c
                 for i in range(size):
                     acc += tip_output[o, i] * vectors[beam, i, column]
                 tip_vectors[beam, o, column] = acc
-    return True, min_rate, packed
+    return True, min_rate
 
 
 _UNIFORM_MIN = 8          # offsets from which a (to rounding) uniform set uses the two-table exps
@@ -196,12 +207,24 @@ _UNIFORM_MIN = 8          # offsets from which a (to rounding) uniform set uses 
 @numba.njit(cache=True)
 def propagate_half(packed, min_rate, states, b, g, omega, phase0, duration, offsets, use_grid, first,
                    spacing, n_grid, regular_limit, carrier):
+    """:func:`propagate_half_into` with fresh outputs: (ok, tips (B, K, 2), end states (B, s))."""
+    n_samples = n_grid if use_grid else offsets.shape[0]
+    tips = np.empty((states.shape[0], n_samples, 2))
+    new_states = np.empty((states.shape[0], states.shape[1]))
+    ok = propagate_half_into(packed, min_rate, states, b, g, omega, phase0, duration, offsets, use_grid,
+                             first, spacing, n_grid, regular_limit, carrier, tips, new_states)
+    return ok, tips, new_states
+
+
+@numba.njit(cache=True)
+def propagate_half_into(packed, min_rate, states, b, g, omega, phase0, duration, offsets, use_grid, first,
+                        spacing, n_grid, regular_limit, carrier, tips, new_states):
     """Harmonic-coefficient branch of ``propagation._propagate_half_numpy``.
 
     ``packed``: the operator as from :func:`closed_form_operator`. Samples at ``offsets``
     (K,), or on a grid (``use_grid``: offsets first + j spacing, j < n_grid; ``offsets``
-    unused; the carrier is written to ``carrier`` (B, K)). Returns (ok, tips (B, K, 2),
-    end states (B, s)); ok False, nothing computed, when
+    unused; the carrier is written to ``carrier`` (B, K)). Writes the tips (B, K, 2) to
+    ``tips`` and the end states (B, s) to ``new_states``; returns ok, False (nothing computed) when
     min(|rate|, |i omega - rate|) * scale <= ``regular_limit`` (the caller then takes
     the exprel path of ``bank_modal``). Offsets uniform to rounding (|t_k - (t_0 + k d)|
     <= 2 eps max t) get their exponentials from two small tables, as a grid does.
@@ -214,8 +237,6 @@ def propagate_half(packed, min_rate, states, b, g, omega, phase0, duration, offs
     rates = packed[:, 2 * size + 2]
     neg_inv_rates = packed[:, 2 * size + 3]
     n_samples = n_grid if use_grid else offsets.shape[0]
-    tips = np.empty((count, n_samples, 2))
-    new_states = np.empty((count, size))
     if use_grid:
         scale = duration
         if n_grid:
@@ -238,7 +259,7 @@ def propagate_half(packed, min_rate, states, b, g, omega, phase0, duration, offs
             if d < low:
                 low = d
     if low * scale <= regular_limit:
-        return False, tips, new_states
+        return False
     tabled = use_grid
     if not use_grid and n_samples >= _UNIFORM_MIN:
         first = offsets[0]
@@ -329,19 +350,19 @@ def propagate_half(packed, min_rate, states, b, g, omega, phase0, duration, offs
                 for j in range(outer):
                     far[j, c] = value
                     value = value * ratio
-            for k in range(n_samples):
-                jo = k // inner
-                ji = k - jo * inner
-                s0 = 0.0
-                s1 = 0.0
-                for c in range(width):
-                    f = far[jo, c]
-                    s0 += (f * near0[ji, c]).real
-                    s1 += (f * near1[ji, c]).real
-                if use_grid:
-                    carrier[beam, k] = rot * (far[jo, half] * near[ji, half])
-                tips[beam, k, 0] = 2.0 * (s0 + forced0)
-                tips[beam, k, 1] = 2.0 * (s1 + forced1)
+            for jo in range(outer):          # sample k = jo * inner + ji
+                for ji in range(min(inner, n_samples - jo * inner)):
+                    k = jo * inner + ji
+                    s0 = 0.0
+                    s1 = 0.0
+                    for c in range(width):
+                        f = far[jo, c]
+                        s0 += (f * near0[ji, c]).real
+                        s1 += (f * near1[ji, c]).real
+                    if use_grid:
+                        carrier[beam, k] = rot * (far[jo, half] * near[ji, half])
+                    tips[beam, k, 0] = 2.0 * (s0 + forced0)
+                    tips[beam, k, 1] = 2.0 * (s1 + forced1)
         else:
             for k in range(n_samples):
                 t = offsets[k]
@@ -358,4 +379,135 @@ def propagate_half(packed, min_rate, states, b, g, omega, phase0, duration, offs
             for c in range(half):
                 acc += (vectors[beam, i, c] * end[c]).real
             new_states[beam, i] = 2.0 * acc
-    return True, tips, new_states
+    return True
+
+
+# --------------------------------------------------------------------------- the fused bank step
+# ``bank_advance``: one ``BeamBank._advance`` (feature rows and the linear map, the operator,
+# the propagation) in one call, for ``BeamBank`` and the sensor chain's kernel.
+
+@numba.njit(cache=True)
+def linear_map(w, dw, tip, specific, amplitude, matrix, out):
+    """out (B, C) = phi @ matrix, phi the rows of ``first_order._features`` (the sums of its einsum:
+    over the 19 features in order, from 0.0)."""
+    count = w.shape[0]
+    width = matrix.shape[1]
+    phi = np.empty(19)
+    for b in range(count):
+        w0 = w[b, 0]
+        w1 = w[b, 1]
+        w2 = w[b, 2]
+        phi[0] = 1.0
+        phi[1] = w0
+        phi[2] = w1
+        phi[3] = w2
+        phi[4] = dw[b, 0]
+        phi[5] = dw[b, 1]
+        phi[6] = dw[b, 2]
+        phi[7] = w0 * w0                    # _SQ_LEFT * _SQ_RIGHT
+        phi[8] = w1 * w1
+        phi[9] = w2 * w2
+        phi[10] = w1 * w2
+        phi[11] = w0 * w1
+        phi[12] = w0 * w2
+        phi[13] = tip[b, 0]
+        phi[14] = tip[b, 1]
+        phi[15] = specific[b, 1]
+        phi[16] = specific[b, 2]
+        phi[17] = amplitude[b, 0]
+        phi[18] = amplitude[b, 1]
+        for m in range(width):
+            acc = 0.0
+            for f in range(19):
+                acc += phi[f] * matrix[f, m]
+            out[b, m] = acc
+
+
+@numba.njit(cache=True, inline="always")
+def _same_bits(a, b):
+    """a and b the same float (0.0 and -0.0 differ, as in the bytes key of ``OperatorCache``)."""
+    return a == b and math.copysign(1.0, a) == math.copysign(1.0, b)
+
+
+# ``bank_advance`` modes for its operator
+OP_CACHED = 0        # one-entry cache in (packed, key, info): reuse when (omega, omega', f_D) are the same bits
+OP_GIVEN = 1         # ``packed`` holds the operator (``info[1]`` its min |rate|)
+OP_BUILD = 2         # build it into ``packed`` (no cache)
+# ``bank_advance`` results
+BANK_OK = 0
+BANK_NO_CLOSED_FORM = 1     # springs, or the closed form rejected the step: eigen-decomposition (numpy)
+BANK_IRREGULAR = 2          # near-resonant step: the exprel path of ``propagation`` (numpy)
+
+
+@numba.njit(cache=True)
+def bank_advance(matrix, n_coeffs, scales, blocks, tip_output, undamped, w, dw, tip, specific, amplitude,
+                 spring, omega, phase0, duration, offsets, use_grid, first, spacing, n_grid, regular_limit,
+                 mode, packed, key, info, states, new_states, tips, carrier):
+    """``BeamBank._advance`` of a decoupled bank through the closed form (same operations).
+
+    ``matrix`` (19, C) ``_LinearMap.matrix``; ``n_coeffs``, ``scales``, ``blocks``,
+    ``tip_output`` of the map; ``undamped``: ``FirstOrderForm.undamped``. Inputs (B, .) as
+    ``BeamBank._advance``; samples at ``offsets`` or on the grid (``use_grid``, ``first``,
+    ``spacing``, ``n_grid``; the carrier to ``carrier`` (B, K)), as :func:`propagate_half`.
+    The operator per ``mode`` (OP_*) in ``packed`` (B, 2 s + 4, m), ``key`` (B, 8) its
+    (omega, omega', f_D) and ``info`` [valid, min |rate|] (updated). Writes ``new_states``
+    (B, s) and ``tips`` (B, K, 2) and returns BANK_OK; BANK_NO_CLOSED_FORM or BANK_IRREGULAR
+    (nothing written but the operator buffers) send the caller to the numpy code.
+    """
+    count = w.shape[0]
+    size = states.shape[1]
+    out = np.empty((count, matrix.shape[1]))
+    linear_map(w, dw, tip, specific, amplitude, matrix, out)
+    if mode != OP_GIVEN:
+        hit = False
+        if mode == OP_CACHED and info[0] != 0.0:
+            hit = True
+            for b in range(count):
+                for j in range(3):
+                    if not (_same_bits(key[b, j], w[b, j]) and _same_bits(key[b, 3 + j], dw[b, j])):
+                        hit = False
+                for j in range(2):
+                    if not _same_bits(key[b, 6 + j], spring[b, j]):
+                        hit = False
+        if not hit:
+            info[0] = 0.0
+            for b in range(count):
+                for j in range(2):
+                    if spring[b, j] != 0.0:
+                        return BANK_NO_CLOSED_FORM
+            conservative = np.zeros(count, dtype=np.bool_)
+            use_conservative = False
+            if undamped:
+                for b in range(count):
+                    if dw[b, 0] == 0.0:
+                        conservative[b] = True
+                        use_conservative = True
+            ok, min_rate = closed_form_into(out[:, :n_coeffs], scales, blocks, tip_output, conservative,
+                                            use_conservative, packed)
+            if not ok:
+                return BANK_NO_CLOSED_FORM
+            info[0] = 1.0
+            info[1] = min_rate
+            for b in range(count):
+                for j in range(3):
+                    key[b, j] = w[b, j]
+                    key[b, 3 + j] = dw[b, j]
+                for j in range(2):
+                    key[b, 6 + j] = spring[b, j]
+    if not propagate_half_into(packed, info[1], states, out[:, n_coeffs:n_coeffs + size],
+                               out[:, n_coeffs + size:], omega, phase0, duration, offsets, use_grid, first,
+                               spacing, n_grid, regular_limit, carrier, tips, new_states):
+        return BANK_IRREGULAR
+    return BANK_OK
+
+
+def _cached_dispatchers(namespace: dict) -> list:
+    """The ``cache=True`` numba dispatchers defined in a module namespace (not those imported)."""
+    return [value for value in namespace.values()
+            if isinstance(value, numba.core.registry.CPUDispatcher) and value.stats.cache_path is not None
+            and value.py_func.__module__ == namespace["__name__"]]
+
+
+# numba's cache does not follow the constants taken from operators.py (see refresh_stale_caches)
+refresh_stale_caches(__name__.rsplit(".", 1)[-1], _cached_dispatchers(globals()),
+                     [os.path.join(os.path.dirname(__file__), "operators.py")])

@@ -115,6 +115,13 @@ class _HalfOperator:
         return self.packed
 
 
+def closed_form_kernel_ready(count: int, linear: _LinearMap) -> bool:
+    """True when the closed-form kernel can serve a decoupled bank of ``count`` beams
+    (``kernels.closed_form_operator`` / ``bank_advance``: fixed iteration count, lanes that fit)."""
+    return (linear.blocks is not None and _FIXED_POINT_MIN == _FIXED_POINT_MAX and _FIXED_POINT_MIN >= 2
+            and count * linear.half <= _MAX_LANES)
+
+
 def _closed_form_operator(linear: _LinearMap, coeffs: np.ndarray,
                           conservative: np.ndarray | None,
                           use_numba: bool | None = None) -> _HalfOperator | None:

@@ -23,14 +23,20 @@ Z_rel = Z_sense conj(Z_ref) / |Z_ref| (Z_ref: the drive I/Q through the same
 low-pass as the sense I/Q, so both have the same group delay), so the demodulation reference is the
 drive pick-off (as in a real gyro), independent of the NCO-to-resonator phase.
 
-Steps 2.-4. run in one numba kernel per sub-step (``gyro_sim_ros.sensor.kernels``, the same
-operations sample by sample; the random draws stay here, same Generator calls in the same
-order); the numpy code below is kept as the fallback (numba missing, GYRO_SIM_NO_NUMBA=1,
-or ``SensorChain.use_numba = False`` before the first step). The two paths agree to rounding.
+A whole sub-step (forces, engine step, steps 2.-4.) runs in one numba kernel call
+(``gyro_sim_ros.sensor.kernels.chain_substep``, the same operations sample by sample; the
+random draws are the numpy path's, drawn in the kernel from the same Generator's bit
+generator: the same numbers in the same order); the numpy code below is kept as the fallback
+(numba missing, GYRO_SIM_NO_NUMBA=1, or ``SensorChain.use_numba = False`` before the first
+step) and for the engine steps the closed form does not cover. The two paths agree to
+rounding. In the kernel path the state (drive loops, phasors, flags, low-pass states, engine
+states) lives in a few flat arrays the kernel updates in place; the attributes (``force``,
+``omega``, ``theta``, ``ready``, ``z_drive``, ...) read fresh copies of it.
 """
 
 from __future__ import annotations
 
+import ctypes
 import math
 
 import numpy as np
@@ -44,9 +50,24 @@ except ImportError:                    # pragma: no cover - other scipy layouts
 from gyro_sim_ros.physics.acceleration import resolve_kernels
 from gyro_sim_ros.physics.engine import BeamBank
 from gyro_sim_ros.physics.equations import BeamModel
+from gyro_sim_ros.physics.operators import _kernel_module as _engine_kernels
+from gyro_sim_ros.physics.operators import closed_form_kernel_ready
+from gyro_sim_ros.physics.propagation import _REGULAR
 from gyro_sim_ros.sensor.config import K_BOLTZMANN, SensorConfig
 
 _TWO_PI = 2.0 * math.pi
+_NO_TIPS = np.zeros((0, 0, 2))                       # kernel arguments of sub-steps without a numpy engine step
+_NO_CARRIER = np.zeros((0, 0), dtype=complex)
+
+# the sensor kernels' result: bits + K << _R_K_SHIFT + ODR instants << _R_ODR_SHIFT (kernels.R_*, S_*:
+# checked when they are loaded); bits 1, 2 (engine step for numpy) and 16 (capacity): not done
+_R_K_SHIFT, _R_ODR_SHIFT, _R_NOT_DONE = 8, 32, 1 | 2 | 16
+# rows of the state arrays: ``SensorChain._drive_state`` (D_ROWS, B) float, ``_flags`` (F_ROWS, B) bool
+# (the layout of the sensor kernels too)
+D_PHASE, D_AGC, D_PLL, D_FORCE, D_OMEGA, D_LAST, D_THETA, D_PENDING_DEFL = range(8)
+D_ROWS = 8
+F_READY, F_PENDING_CLIP = range(2)
+F_ROWS = 2
 
 
 def _filter_rows(sos: np.ndarray, x: np.ndarray, zi: np.ndarray) -> np.ndarray:
@@ -65,6 +86,33 @@ def _wrap(angle: np.ndarray) -> np.ndarray:
 
 
 _KERNELS = None   # None: not resolved yet; False: numpy path; else gyro_sim_ros.sensor.kernels
+
+
+def _arena(parts: dict, dtype) -> tuple[np.ndarray, dict, dict]:
+    """One flat array holding copies of ``parts`` (name -> array): (arena, name -> view of it in the
+    part's shape, name -> offset)."""
+    sizes = [np.size(part) for part in parts.values()]
+    offsets = np.cumsum([0] + sizes)
+    arena = np.empty(int(offsets[-1]), dtype=dtype)
+    views, starts = {}, {}
+    for (name, part), start, stop in zip(parts.items(), offsets[:-1], offsets[1:]):
+        view = arena[start:stop].reshape(np.shape(part))
+        view[...] = part
+        views[name] = view
+        starts[name] = int(start)
+    return arena, views, starts
+
+
+def bit_generator_pointers(rng: np.random.Generator | None) -> np.ndarray:
+    """[next_uint64, next_double, state] addresses of a Generator's bit generator (uint64 (3,), the
+    ctypes interface numpy exposes), through which the kernels draw what ``rng.standard_normal``
+    would; zeros (the kernels then take numpy's draws) for anything but a plain Generator."""
+    if type(rng) is not np.random.Generator:
+        return np.zeros(3, dtype=np.uint64)
+    interface = rng.bit_generator.ctypes
+    return np.array([ctypes.cast(interface.next_uint64, ctypes.c_void_p).value,
+                     ctypes.cast(interface.next_double, ctypes.c_void_p).value,
+                     interface.state_address], dtype=np.uint64)
 
 
 def _kernel_module(use_numba: bool | None = None):
@@ -144,13 +192,18 @@ class SensorChain:
         self.raw_index = 0                          # next global raw-sample index
         self.odr_period_s = 1.0 / ele.output_rate_hz
         self.odr_index = 1                          # next ODR instant = origin + index / ODR
+        # state arrays (the kernel path updates them in place; see the properties below)
+        self._drive_state = np.zeros((D_ROWS, count))
+        self._flags = np.zeros((F_ROWS, count), dtype=bool)
+        self._run = np.zeros(count, dtype=np.int64)
+        self._z_state = np.zeros((3, count), dtype=complex)     # z_sense, z_drive, z_ref
         # drive state
         self.theta = np.zeros(count)
         self.omega = np.full(count, self.omega_nominal)
         self.force = np.full(count, 0.0 if self.closed_loop else open_force)
         self.agc_integral = np.zeros(count)
         self.pll_integral = np.zeros(count)
-        self.ready_run = np.zeros(count, dtype=int)
+        self.ready_run = np.zeros(count, dtype=np.int64)
         self.ready = np.zeros(count, dtype=bool)
         self.phase_error = np.zeros(count)
         tau = 2.0 * dev.quality_factor_drive / self.omega_nominal    # drive envelope time constant
@@ -176,23 +229,66 @@ class SensorChain:
         self.sos_drive = butter(2, drv.detector_bandwidth_hz, fs=self.raw_rate_hz, output="sos")
         self.zi_sense = np.zeros((4 * count, self.sos_sense.shape[0], 2))   # sense I/Q + reference I/Q
         self.zi_drive = np.zeros((2 * count, self.sos_drive.shape[0], 2))
-        self.z_ref = np.zeros(count, complex)       # drive phasor through the SENSE low-pass [m]
-        self.z_sense = np.zeros(count, complex)     # last filtered sense phasor (vs NCO) [m]
-        self.z_drive = np.zeros(count, complex)     # last filtered drive phasor (vs NCO) [m]
+        # z_ref: drive phasor through the SENSE low-pass; z_sense: last filtered sense phasor (vs NCO);
+        # z_drive: last filtered drive phasor (vs NCO) [m] (rows of _z_state, zero)
         self.spring = np.tile([dev.sense_spring_n_per_m, dev.drive_spring_n_per_m], (count, 1)).astype(float)
         self.steps = 0
-        self._pending_clip = None                   # ADC clipped since the last ODR instant (None: no)
-        self._pending_defl = None                   # max |u| / L since the last ODR instant (None: 0)
-        self._last_amplitude = np.zeros(count)
+        # numpy path: ADC clipped / max |u| / L since the last ODR instant (None: no / 0); the kernel
+        # path keeps them in _flags[F_PENDING_CLIP] and _drive_state[D_PENDING_DEFL]
+        self._pending_clip = None
+        self._pending_defl = None
         self._full_scale_min = float(np.min(full_scale))
         self._scale_h = None                        # h of the cached thermomechanical force scales
         self._scales = None
         self.use_numba = None                       # None: default dispatch; False/True: force a path
         self._kernels = None                        # resolved on the first sub-step
-        self._params = None                         # scalar parameters of the kernel path
-        self._no_noise = np.zeros((0, 0, 2))
-        self._z_state = self._z_views = None        # kernel path: state arrays and their row views
-        self._drive_state = self._drive_views = None
+        self._fused = None                          # kernel-path constants (built on the first kernel sub-step)
+        self._numpy_draws = False                   # kernel path: draws made by numpy (no bit-generator pointers)
+        self._raw_scratch = None                    # kernel path: raw samples, draws, ODR rows (_grow_scratch)
+
+    def __getstate__(self) -> dict:
+        """Pickle / deepcopy without the kernel setup (its arenas hold the address of this chain's
+        Generator state) and module: the copy makes its own on its first sub-step."""
+        state = dict(self.__dict__)
+        state["_fused"] = None
+        state["_raw_scratch"] = None
+        if state["_kernels"] is not False:
+            state["_kernels"] = None              # (a module: resolved again)
+        for name in ("_draw_scratch", "_row_scratch", "_operator"):
+            state.pop(name, None)
+        return state
+
+    # ------------------------------------------------------------------ state (fresh copies)
+    def _row_property(array: str, row: int, doc: str):       # noqa: N805  (class-body helper)
+        def get(self) -> np.ndarray:
+            return getattr(self, array)[row].copy()
+
+        def set_(self, value) -> None:
+            getattr(self, array)[row] = value
+
+        return property(get, set_, doc=doc)
+
+    phase_error = _row_property("_drive_state", D_PHASE, "Drive phase error relative to -90 deg (B,) [rad].")
+    agc_integral = _row_property("_drive_state", D_AGC, "AGC integrator (B,) [relative force].")
+    pll_integral = _row_property("_drive_state", D_PLL, "PLL integrator (B,) [rad/s].")
+    force = _row_property("_drive_state", D_FORCE, "Drive force amplitude (B,) [N].")
+    omega = _row_property("_drive_state", D_OMEGA, "NCO (drive) frequency (B,) [rad/s].")
+    _last_amplitude = _row_property("_drive_state", D_LAST, "|z_drive| at the last loop update (B,) [m].")
+    theta = _row_property("_drive_state", D_THETA, "NCO phase (B,) [rad].")
+    ready = _row_property("_flags", F_READY, "drive_ready flags (B,).")
+    z_sense = _row_property("_z_state", 0, "Last filtered sense phasor vs the NCO (B,) [m].")
+    z_drive = _row_property("_z_state", 1, "Last filtered drive phasor vs the NCO (B,) [m].")
+    z_ref = _row_property("_z_state", 2, "Drive phasor through the sense low-pass (B,) [m].")
+    del _row_property
+
+    @property
+    def ready_run(self) -> np.ndarray:
+        """Consecutive loop updates within the drive_ready tolerances (B,)."""
+        return self._run.copy()
+
+    @ready_run.setter
+    def ready_run(self, value) -> None:
+        self._run[:] = value
 
     def advance(self, end_s: float, angular_velocity: np.ndarray, angular_acceleration: np.ndarray,
                 specific_force: np.ndarray, collect_raw: bool = True) -> ChainOutput:
@@ -224,6 +320,13 @@ class SensorChain:
         w = np.asarray(angular_velocity, float)
         dw = np.asarray(angular_acceleration, float)
         f = np.asarray(specific_force, float)
+        kernels = self._kernels
+        if kernels is None:
+            kernels = self._kernels = _kernel_module(self.use_numba)
+        if kernels:
+            inputs = np.empty((3, b, 3))
+            inputs[0], inputs[1], inputs[2] = w, dw, f
+            w = dw = f = inputs               # one (3, B, 3) array: what the kernel reads
         if n_sub == 1:
             out, t, u = self._substep(end_s, w, dw, f)
             if collect_raw:
@@ -252,6 +355,11 @@ class SensorChain:
         return self._scales
 
     def _substep(self, end_s: float, w: np.ndarray, dw: np.ndarray, f: np.ndarray):
+        kernels = self._kernels
+        if kernels is None:
+            kernels = self._kernels = _kernel_module(self.use_numba)
+        if kernels:
+            return self._substep_kernel(kernels, end_s, w)
         b = self.count
         start = self.time_s
         h = end_s - start
@@ -262,11 +370,7 @@ class SensorChain:
         first_index = self.raw_index
         k = max(last - first_index, 0)
         self.raw_index = first_index + k
-        kernels = self._kernels
-        if kernels is None:
-            kernels = self._kernels = _kernel_module(self.use_numba)
-        if not kernels:
-            times = origin + np.arange(first_index, first_index + k) * spacing
+        times = origin + np.arange(first_index, first_index + k) * spacing
         first_offset = max(origin + first_index * spacing - start, 0.0)
         # forces: drive + thermomechanical
         if self.thermal_on and h > 0:
@@ -286,8 +390,6 @@ class SensorChain:
         self.theta = np.mod(self.theta + self.omega * h, _TWO_PI)
         self.time_s = end_s
         self.steps += 1
-        if kernels:
-            return self._substep_kernel(kernels, h, end_s, first_index, tips, carrier)
         # pick-off, ADC
         if self.pickoff_sigma > 0 and tips.size:
             measured = self.rng.standard_normal(tips.shape)
@@ -386,72 +488,235 @@ class SensorChain:
         self._loop_update(h, amplitude_d)
         return outs, times, measured
 
-    def _kernel_params(self, kernels) -> np.ndarray:
-        """Scalar parameters of ``kernels.substep_outputs`` (built on the first kernel sub-step)."""
-        params = self._params
-        if params is None:
-            drv = self.config.drive
-            lsb = (1.0, 1.0) if self.adc_lsb is None else tuple(float(v) for v in self.adc_lsb)
-            values = {
-                kernels.P_SIGMA: self.pickoff_sigma, kernels.P_FS2: self.adc_full_scale[0],
-                kernels.P_FS3: self.adc_full_scale[1], kernels.P_LSB2: lsb[0], kernels.P_LSB3: lsb[1],
-                kernels.P_QUANTISE: float(self.adc_lsb is not None), kernels.P_LENGTH: self.length_m,
-                kernels.P_ORIGIN: self.origin_s, kernels.P_SPACING: self.raw_spacing_s,
-                kernels.P_ODR_PERIOD: self.odr_period_s, kernels.P_CLOSED: float(self.closed_loop),
-                kernels.P_SETPOINT: drv.amplitude_setpoint_m, kernels.P_AGC_KI: self.agc_ki,
-                kernels.P_AGC_KP: self.agc_kp, kernels.P_PLL_KI: self.pll_ki, kernels.P_PLL_KP: self.pll_kp,
-                kernels.P_U_MAX: drv.max_force_factor, kernels.P_FORCE_NOMINAL: self.force_nominal,
-                kernels.P_OMEGA_NOMINAL: self.omega_nominal,
-                kernels.P_PULL: drv.pull_range * self.omega_nominal,
-                kernels.P_TOL_A: drv.ready_amplitude_tolerance, kernels.P_TOL_P: drv.ready_phase_tolerance_rad,
-                kernels.P_READY_COUNT: drv.ready_count}
-            params = np.zeros(kernels.N_PARAMS)
-            for index, value in values.items():
-                params[index] = value
-            self._params = params
-        return params
-
-    def _substep_kernel(self, kernels, h: float, end_s: float, first_index: int, tips: np.ndarray,
-                        carrier: np.ndarray):
-        """Steps 2.-4. and the ODR outputs of :meth:`_substep` in one kernel call (same operations)."""
-        params = self._kernel_params(kernels)
-        if self.pickoff_sigma > 0 and tips.size:
-            noise = self.rng.standard_normal(tips.shape)       # the draw of the numpy path
-        else:
-            noise = self._no_noise
-        views = self._z_views                  # state arrays the kernel made (rebuilt if replaced)
-        if (views is None or self.z_sense is not views[0] or self.z_drive is not views[1]
-                or self.z_ref is not views[2]):
-            self._z_state = np.array([self.z_sense, self.z_drive, self.z_ref], dtype=complex)
-        views = self._drive_views
-        if (views is None or self.phase_error is not views[0] or self.agc_integral is not views[1]
-                or self.pll_integral is not views[2] or self.force is not views[3]
-                or self.omega is not views[4] or self._last_amplitude is not views[5]):
-            self._drive_state = np.array([self.phase_error, self.agc_integral, self.pll_integral,
-                                          self.force, self.omega, self._last_amplitude], dtype=float)
+    # ------------------------------------------------------------------ kernel path
+    def _kernel_setup(self, kernels) -> tuple:
+        """(arenas (F, C, I, flags) of the sensor kernels, closed form possible, the states array,
+        the noise Generator), built on the first kernel sub-step and again when the bank's states
+        or ``rng`` were replaced. The state attributes are rebound to views of the arenas (the
+        values carried over), which the kernels then update in place."""
+        fused = self._fused
+        bank = self.bank
+        if fused is not None and fused[2] is bank.states and fused[3] is self.rng:
+            return fused
+        assert (_R_K_SHIFT, _R_ODR_SHIFT, _R_NOT_DONE) == (kernels.R_K_SHIFT, kernels.R_ODR_SHIFT,
+                                                          1 | 2 | kernels.S_CAPACITY)
+        drv = self.config.drive
         b = self.count
-        pending_defl = np.zeros(b) if self._pending_defl is None else self._pending_defl
-        pending_clip = np.zeros(b, bool) if self._pending_clip is None else self._pending_clip
-        (times, measured, stamps, z, amp, defl, clip, ready_out, drive, run,
-         ready) = kernels.substep_outputs(params, first_index, self.odr_index, end_s, h, tips, noise, carrier,
-                                          self.sos_sense, self.zi_sense, self.sos_drive, self.zi_drive,
-                                          self._z_state, pending_defl, pending_clip, self.ready,
-                                          self._drive_state, self.ready_run)
-        stamp_list = stamps.tolist()
-        n = len(stamp_list)
-        self.odr_index += n
-        outs = [(stamp_list[r], z[r, 3], amp[r, 0], amp[r, 1], ready_out[r], clip[r], defl[r])
-                for r in range(n)]
-        # the new state: fresh arrays (rows of the kernel outputs), never modified in place
-        self._pending_defl, self._pending_clip = defl[n], clip[n]
-        state = z[n, :3]
-        self._z_state = state
-        self.z_sense, self.z_drive, self.z_ref = self._z_views = (state[0], state[1], state[2])
-        self._drive_state = drive
-        (self.phase_error, self.agc_integral, self.pll_integral, self.force, self.omega,
-         self._last_amplitude) = self._drive_views = (drive[0], drive[1], drive[2], drive[3], drive[4], drive[5])
-        self.ready_run = run
-        self.ready = ready
+        lsb = (1.0, 1.0) if self.adc_lsb is None else tuple(float(v) for v in self.adc_lsb)
+        form = bank.form
+        linear = form.linear
+        # the engine step in the kernel: when the engine's own kernels are on (GYRO_SIM_NO_NUMBA=1 with
+        # use_numba True runs the sensor kernel on the numpy engine) and the closed form can serve the bank
+        closed = bool(bank.cache.fast and closed_form_kernel_ready(b, linear) and _engine_kernels())
+        values = {
+            kernels.P_SIGMA: self.pickoff_sigma, kernels.P_FS2: self.adc_full_scale[0],
+            kernels.P_FS3: self.adc_full_scale[1], kernels.P_LSB2: lsb[0], kernels.P_LSB3: lsb[1],
+            kernels.P_QUANTISE: float(self.adc_lsb is not None), kernels.P_LENGTH: self.length_m,
+            kernels.P_ORIGIN: self.origin_s, kernels.P_SPACING: self.raw_spacing_s,
+            kernels.P_ODR_PERIOD: self.odr_period_s, kernels.P_CLOSED: float(self.closed_loop),
+            kernels.P_SETPOINT: drv.amplitude_setpoint_m, kernels.P_AGC_KI: self.agc_ki,
+            kernels.P_AGC_KP: self.agc_kp, kernels.P_PLL_KI: self.pll_ki, kernels.P_PLL_KP: self.pll_kp,
+            kernels.P_U_MAX: drv.max_force_factor, kernels.P_FORCE_NOMINAL: self.force_nominal,
+            kernels.P_OMEGA_NOMINAL: self.omega_nominal,
+            kernels.P_PULL: drv.pull_range * self.omega_nominal,
+            kernels.P_TOL_A: drv.ready_amplitude_tolerance, kernels.P_TOL_P: drv.ready_phase_tolerance_rad,
+            kernels.P_READY_COUNT: drv.ready_count, kernels.P_THERMAL: float(self.thermal_on),
+            kernels.P_PSD2: self.thermal_psd[0], kernels.P_PSD3: self.thermal_psd[1],
+            kernels.P_REGULAR: _REGULAR, kernels.P_UNDAMPED: float(form.undamped),
+            kernels.P_N_COEFFS: float(linear.n_coeffs), kernels.P_RAW_RATE: self.raw_rate_hz}
+        params = np.zeros(kernels.N_PARAMS)
+        for index, value in values.items():
+            params[index] = value
+        if closed:
+            blocks, scales = linear.blocks, linear.scales
+        else:                                      # placeholders: every engine step takes the numpy code
+            blocks, scales = np.zeros((1, 4), dtype=np.int64), np.ones(1)
+        size = linear.size
+        if fused is None or not hasattr(self, "_operator"):   # the engine's one-entry operator cache
+            packed = np.zeros((b, 2 * size + 4, size // 2), dtype=complex)
+            key, info = np.zeros((b, 8)), np.zeros(2)
+        else:
+            packed, key, info = self._operator
+        # the noise Generator drawn from in the kernels (kept alive by self.rng)
+        bitgen = bit_generator_pointers(self.rng).astype(np.int64)
+        # numpy draws (in Python, before the kernel): no pointers, or the engine step always in numpy
+        self._numpy_draws = self.rng is not None and (not bitgen[0] or not closed)
+        floats = {"params": params, "matrix": linear.matrix, "scales": scales, "tip": linear.tip_output,
+                  "sos_sense": self.sos_sense, "sos_drive": self.sos_drive, "key": key, "info": info,
+                  "states": bank.states, "drive": self._drive_state, "zi_sense": self.zi_sense,
+                  "zi_drive": self.zi_drive}
+        complexes = {"packed": packed, "z_state": self._z_state}
+        layout = np.zeros(kernels.N_LAYOUT, dtype=np.int64)
+        ints = {"layout": layout, "blocks": blocks, "run": self._run, "bitgen": bitgen}
+        arena_f, views_f, at_f = _arena(floats, float)
+        arena_c, views_c, at_c = _arena(complexes, complex)
+        layout[:] = [b, linear.matrix.shape[1], scales.shape[0], size, self.sos_sense.shape[0],
+                     self.sos_drive.shape[0], at_f["params"], at_f["matrix"], at_f["scales"], at_f["tip"],
+                     at_f["sos_sense"], at_f["sos_drive"], at_f["key"], at_f["info"], at_f["states"],
+                     at_f["drive"], at_f["zi_sense"], at_f["zi_drive"], at_c["packed"], at_c["z_state"],
+                     0, 0, 0]
+        sizes = np.cumsum([0] + [np.size(v) for v in ints.values()])
+        layout[kernels.L_BLOCK_INDEX], layout[kernels.L_RUN], layout[kernels.L_BITGEN] = sizes[1:4]
+        arena_i, views_i, _ = _arena(ints, np.int64)
+        # rebind the state to the arenas (the kernels step it in place from now on)
+        bank.states = views_f["states"]
+        self._drive_state = views_f["drive"]
+        self.zi_sense = views_f["zi_sense"]
+        self.zi_drive = views_f["zi_drive"]
+        self._z_state = views_c["z_state"]
+        self._run = views_i["run"]
+        self._flags = np.ascontiguousarray(self._flags)
+        self._operator = (views_c["packed"], views_f["key"], views_f["info"])
+        fused = self._fused = ((arena_f, arena_c, arena_i, self._flags), closed, bank.states, self.rng,
+                               closed and not self._numpy_draws)
+        if self._raw_scratch is None:
+            self._raw_scratch = np.empty(0)
+            self._grow_scratch(0)
+            # ODR instants a sub-step (<= one loop period) can hold, and rows for them (chain_substep)
+            self._max_instants = rows = int(drv.loop_period_s / self.odr_period_s) + 2
+            self._row_scratch = (np.empty(rows), np.empty((rows, 3, b)), np.empty((rows, b), dtype=complex),
+                                 np.empty((rows, 2, b), dtype=bool))
+        return fused
+
+    def _grid(self, end_s: float) -> tuple[float, int, int, float, int, int]:
+        """(h, first raw index, K, first offset, first ODR index, ODR instants R) of a sub-step from
+        now to ``end_s``: raw samples origin + j / fs in [now, end), ODR instants in (now, end]."""
+        start = self.time_s
+        origin = self.origin_s
+        last = math.ceil((end_s - origin) * self.raw_rate_hz - 1e-9)
+        first_index = self.raw_index
+        k = max(last - first_index, 0)
+        first_offset = max(origin + first_index * self.raw_spacing_s - start, 0.0)
+        odr_index = self.odr_index
+        period = self.odr_period_s
+        bound = end_s + 1e-12
+        n_odr = 0
+        while origin + (odr_index + n_odr) * period <= bound:
+            n_odr += 1
+        return end_s - start, first_index, k, first_offset, odr_index, n_odr
+
+    def _numpy_draws_into(self, h: float, k: int, draws: np.ndarray) -> None:
+        """The sub-step's draws by numpy (thermal (2, B, 2) if on, then pick-off (B, K, 2), one call:
+        the same values) into ``draws``, for a Generator without bit-generator pointers."""
+        b = self.count
+        n = (4 * b if self.thermal_on and h > 0 else 0) + (2 * b * k if self.pickoff_sigma > 0 and k else 0)
+        if n:
+            self.rng.standard_normal(out=draws[:n])
+
+    def _kernel_step(self, kernels, function, fused: tuple, inputs: np.ndarray, end_s: float, raw_at: int,
+                     extras: tuple) -> tuple[int, int, int]:
+        """One sub-step to ``end_s`` through ``function`` (``kernels.chain_substep`` or
+        ``triad_substep``; ``extras``: its arguments after ``raw_at``, with room for
+        ``_max_instants`` ODR rows), the raw samples written to the raw scratch at ``raw_at``;
+        engine steps the closed form does not cover go through the numpy engine. Returns (the
+        kernel's result bits, K, ODR instants)."""
+        start = self.time_s
+        if fused[4]:                               # closed form possible, draws in the kernel
+            result = function(*fused[0], self.spring, inputs, end_s, start, self.raw_index, self.odr_index, False,
+                              self._draw_scratch, _NO_TIPS, _NO_CARRIER, self._raw_scratch, raw_at, *extras)
+            if not result & _R_NOT_DONE:           # the usual case: the whole sub-step done in the kernel
+                k = (result >> _R_K_SHIFT) & 0xffffff
+                n_odr = result >> _R_ODR_SHIFT
+                self.raw_index += k
+                self.odr_index += n_odr
+                self.bank.time_s += end_s - start
+                self.time_s = end_s
+                self.steps += 1
+                return result & 0xff, k, n_odr
+            if result & 0xff == kernels.S_CAPACITY:
+                self._ensure_scratch(raw_at, (result >> _R_K_SHIFT) & 0xffffff)
+                result = None                      # (nothing done: from the start again)
+        else:
+            result = None
+        return self._kernel_step_slow(kernels, function, fused, inputs, end_s, raw_at, extras, result)
+
+    def _kernel_step_slow(self, kernels, function, fused, inputs, end_s, raw_at, extras, result):
+        """:meth:`_kernel_step` when the kernel cannot do the sub-step alone: numpy's draws,
+        scratch to grow, or (``result`` the kernel's status) an engine step for the numpy engine."""
+        arenas, closed = fused[0], fused[1]
+        start = self.time_s
+        grid = self._grid(end_s)
+        h, _, k, first_offset, _, _ = grid
+        if result is None:
+            self._ensure_scratch(raw_at, k)
+            if self._numpy_draws:
+                self._numpy_draws_into(h, k, self._draw_scratch)
+            result = 1
+            if closed:
+                result = function(*arenas, self.spring, inputs, end_s, start, self.raw_index, self.odr_index,
+                                  False, self._draw_scratch, _NO_TIPS, _NO_CARRIER, self._raw_scratch,
+                                  raw_at, *extras)
+                if result & 0xff == kernels.S_CAPACITY:
+                    raise RuntimeError("sensor kernel outputs too small for the sub-step")
+        engine_in_kernel = not result & 3
+        if not engine_in_kernel:
+            # the engine step the closed form does not cover: numpy (and LAPACK), then the rest
+            tips, carrier = self._engine_numpy(h, inputs, self._draw_scratch, first_offset, k)
+            result = function(*arenas, self.spring, inputs, end_s, start, self.raw_index, self.odr_index, True,
+                              self._draw_scratch, tips, carrier, self._raw_scratch, raw_at, *extras)
+        k = (result >> _R_K_SHIFT) & 0xffffff
+        n_odr = result >> _R_ODR_SHIFT
+        self.raw_index += k
+        self.odr_index += n_odr
+        if engine_in_kernel:
+            self.bank.time_s += end_s - start
+        self.time_s = end_s
+        self.steps += 1
+        return result & 0xff, k, n_odr
+
+    def _ensure_scratch(self, raw_at: int, k: int) -> None:
+        """Scratch arrays large enough for a sub-step of K raw samples written at ``raw_at``."""
+        b = self.count
+        if (raw_at + k * (1 + 2 * b) > self._raw_scratch.size
+                or 4 * b + 2 * b * k > self._draw_scratch.size):
+            self._grow_scratch(raw_at, k)
+
+    def _grow_scratch(self, raw_at: int, k: int = 0) -> None:
+        """Scratch arrays of the kernel path for sub-steps of K (at least one loop period's) raw
+        samples from ``raw_at`` (the raw scratch's contents up to ``raw_at`` kept)."""
+        b = self.count
+        k = max(k, int(self.config.drive.loop_period_s * self.raw_rate_hz) + 3)
+        raw = np.empty(2 * (raw_at + k * (1 + 2 * b)))
+        raw[:raw_at] = self._raw_scratch[:raw_at]
+        self._raw_scratch = raw
+        self._draw_scratch = np.empty(4 * b + 2 * b * k)
+
+    def _engine_numpy(self, h: float, inputs: np.ndarray, draws: np.ndarray, first_offset: float,
+                      k: int) -> tuple[np.ndarray, np.ndarray]:
+        """The engine step of :meth:`_substep` through ``BeamBank._advance`` (steps the bank; its
+        states stay in the kernels' array): (tips (B, K, 2), carrier (B, K)), C-contiguous."""
+        b = self.count
+        if self.thermal_on and h > 0:
+            thermal = draws[:4 * b].reshape(2, b, 2)
+            s_static, s_band = self._force_scales(h)
+            tip_force = thermal[0] * s_static
+            amplitude = thermal[1] * s_band
+            amplitude[:, 1] += self.force
+        else:
+            tip_force = np.zeros((b, 2))
+            amplitude = np.zeros((b, 2))
+            amplitude[:, 1] = self.force
+        bank = self.bank
+        states = bank.states
+        tips, carrier = bank._advance(h, inputs[0], inputs[1], inputs[2], tip_force, self.spring, amplitude,
+                                      self.omega, self.theta, grid=(first_offset, self.raw_spacing_s, k),
+                                      use_kernel=False)
+        states[...] = bank.states
+        bank.states = states
+        return np.ascontiguousarray(tips, dtype=float), np.ascontiguousarray(carrier, dtype=complex)
+
+    def _substep_kernel(self, kernels, end_s: float, inputs: np.ndarray):
+        """:meth:`_substep` through ``kernels.chain_substep`` (``inputs``: (3, B, 3) w, dw, f)."""
+        fused = self._kernel_setup(kernels)
+        _, k, n_odr = self._kernel_step(kernels, kernels.chain_substep, fused, inputs, end_s, 0, self._row_scratch)
+        b = self.count
+        raw = self._raw_scratch
+        times = raw[:k].copy()
+        measured = raw[k:k * (1 + 2 * b)].reshape(b, k, 2).copy()
+        stamps, rows_f, rows_c, rows_b = (block[:n_odr].copy() for block in self._row_scratch)
+        # per instant: rows of fresh output blocks, never modified afterwards
+        outs = [(t_o, rows_c[r], rows_f[r, 0], rows_f[r, 1], rows_b[r, 0], rows_b[r, 1], rows_f[r, 2])
+                for r, t_o in enumerate(stamps.tolist())]
         return outs, times, measured
 
     def _loop_update(self, h: float, amplitude: np.ndarray | None = None) -> None:

@@ -1,27 +1,143 @@
-"""Numba kernel of the per-sample work of ``SensorChain._substep``.
+"""Numba kernels of the streaming sensor path: one call per sub-step of ``SensorChain``.
 
-One call per sub-step replaces ~40 small numpy operations (pick-off noise add, ADC
-clip and quantisation, I/Q demodulation products, the SOS low-passes with state carried
-in place, the per-window deflection max and clip flags, the phasors at the ODR samples,
-the AGC / PLL / drive_ready update of ``SensorChain._loop_update``).
-The random draws stay in numpy (same Generator calls in the same order); the arithmetic
-is the same, element by element, so results differ from the numpy path by rounding only
-(the low-pass is the direct-form-II-transposed recursion of ``scipy.signal.sosfilt``).
+:func:`chain_substep` does a whole ``SensorChain._substep`` in one call: the drive and
+thermomechanical tip forces, the engine step (``physics.kernels.bank_advance``: feature
+rows, closed-form operator, propagation on the raw-sample grid), the NCO phase, the
+per-sample work (pick-off noise add, ADC clip and quantisation, I/Q demodulation products,
+the SOS low-passes with state carried in place, the per-window deflection max and clip
+flags, the phasors at the ODR samples) and the AGC / PLL / drive_ready update of
+``SensorChain._loop_update``. :func:`triad_substep` adds, for ``GyroTriad.update``, the
+beam inputs of the IMU motion before it and the readings after it (calibration, bias
+terms, clipping, flags, counters). State lives in arrays updated in place, outputs go
+to arrays the caller made: no array is boxed on the way back.
+
+The random draws are the numpy path's: the kernels draw them from the same Generator's
+bit generator (its own next_uint64 / next_double through the C pointers numpy exposes,
+:func:`_standard_normal` being numpy's ziggurat line by line: the same numbers in the same
+order, and the Generator's state moves on as if numpy had drawn them; not thread-safe
+against other users of that Generator, as the chain owns it). The arithmetic is the same,
+element by element, as the numpy path, so results differ from it by rounding only (the
+low-pass is the direct-form-II-transposed recursion of ``scipy.signal.sosfilt``). Where
+numpy's compiled loops fuse a multiply-add (its SIMD complex product; OpenBLAS's 3 x 3
+products of the beam inputs) the kernels do the same fused operations (:func:`_fma`), so
+on this kind of machine (x86-64 with FMA) the two agree bit for bit there too. When the
+engine step needs the numpy code (springs, a step the closed form rejects, a near-resonant
+step) :func:`chain_substep` returns its ``bank_advance`` status before changing any state
+but the draws; the caller runs the numpy engine step and calls again with ``engine_done``.
 
 Dispatch (and GYRO_SIM_NO_NUMBA=1) is in ``chain._kernel_module``: this module, and
 numba, are imported on the first sub-step, not with the package; ``cache=True``
 compiles in the first process and later ones load the machine code from ``__pycache__``.
+Numba's cache does not follow calls into other files: it is flushed at import when one of
+the files compiled in (physics/kernels.py, physics/operators.py, sensor/chain.py) changed
+(``acceleration.refresh_stale_caches``).
 """
 
 from __future__ import annotations
 
 import math
+import os
 
 import numba
 import numpy as np
+from llvmlite import ir
+from numba.core import types
+from numba.extending import intrinsic
+from numba.np.random._constants import fi_double, ki_double, wi_double, ziggurat_nor_inv_r, ziggurat_nor_r  # numpy's
+
+from gyro_sim_ros.physics.acceleration import refresh_stale_caches
+from gyro_sim_ros.physics.kernels import OP_CACHED, _cached_dispatchers, bank_advance
+
+
+def _bit_generator_call(result):
+    """An intrinsic calling ``result (*)(void *)`` at a runtime address (a bit generator's next_*)."""
+    @intrinsic
+    def call(typingctx, function, state):
+        sig = result(types.int64, types.int64)
+
+        def codegen(context, builder, signature, args):
+            pointer = ir.IntType(8).as_pointer()
+            returns = ir.IntType(64) if result is types.uint64 else ir.DoubleType()
+            fn = builder.inttoptr(args[0], ir.FunctionType(returns, [pointer]).as_pointer())
+            return builder.call(fn, [builder.inttoptr(args[1], pointer)])
+
+        return sig, codegen
+    return call
+
+
+_next_uint64 = _bit_generator_call(types.uint64)
+_next_double = _bit_generator_call(types.float64)
+# entries of a bit generator's pointers (``chain.bit_generator_pointers``), int64 (3,)
+G_NEXT_UINT64, G_NEXT_DOUBLE, G_STATE = range(3)
+
+
+@numba.njit(cache=True)
+def _standard_normal(bitgen):
+    """numpy's ``random_standard_normal`` (distributions.c: the ziggurat, line by line) on the bit
+    generator whose pointers are ``bitgen``: the value ``Generator.standard_normal`` would draw."""
+    next64 = bitgen[G_NEXT_UINT64]
+    nextd = bitgen[G_NEXT_DOUBLE]
+    state = bitgen[G_STATE]
+    while True:
+        r = _next_uint64(next64, state)
+        idx = r & np.uint64(0xff)
+        r = r >> np.uint64(8)
+        sign = r & np.uint64(1)
+        rabs = (r >> np.uint64(1)) & np.uint64(0x000fffffffffffff)
+        x = rabs * wi_double[idx]
+        if sign & np.uint64(1):
+            x = -x
+        if rabs < ki_double[idx]:
+            return x                         # 99.3 % of the time
+        if idx == 0:
+            while True:
+                xx = -ziggurat_nor_inv_r * np.log1p(-_next_double(nextd, state))
+                yy = -np.log1p(-_next_double(nextd, state))
+                if yy + yy > xx * xx:
+                    if (rabs >> np.uint64(8)) & np.uint64(1):
+                        return -(ziggurat_nor_r + xx)
+                    return ziggurat_nor_r + xx
+        elif (fi_double[idx - 1] - fi_double[idx]) * _next_double(nextd, state) + fi_double[idx] < np.exp(-0.5 * x * x):
+            return x
+
+
+@numba.njit(cache=True)
+def standard_normal_into(bitgen, out):
+    """out[:] = ``Generator.standard_normal(out.size)`` of the bit generator ``bitgen`` (pointers)."""
+    for i in range(out.shape[0]):
+        out[i] = _standard_normal(bitgen)
+
+
+@intrinsic
+def _fma(typingctx, a, b, c):
+    """a * b + c rounded once (llvm.fma: the FMA instruction, or libm's correctly rounded fma)."""
+    sig = types.float64(types.float64, types.float64, types.float64)
+
+    def codegen(context, builder, signature, args):
+        double = ir.DoubleType()
+        fn = builder.module.declare_intrinsic("llvm.fma", [double], ir.FunctionType(double, [double] * 3))
+        return builder.call(fn, args)
+
+    return sig, codegen
 
 
 @numba.njit(cache=True, inline="always")
+def _cmul(x, y):
+    """x * y as numpy's SIMD complex product: (fma(a, c, -(b d)), fma(a, d, b c))."""
+    a = x.real
+    b = x.imag
+    c = y.real
+    d = y.imag
+    return complex(_fma(a, c, -(b * d)), _fma(a, d, b * c))
+
+
+@numba.njit(cache=True, inline="always")
+def _dot3(r0, r1, r2, x0, x1, x2):
+    """The 3-term dot product of numpy's (OpenBLAS) gemv for 3 x 3: fma(r2, x2, fma(r0, x0, r1 x1))."""
+    return _fma(r2, x2, _fma(r0, x0, r1 * x1))
+
+
+@numba.njit(cache=True)
 def _sos_step(sos, zi, row, x):
     """One sample of the cascaded sections of ``sos`` on row ``row`` of the state ``zi``."""
     for s in range(sos.shape[0]):
@@ -32,34 +148,50 @@ def _sos_step(sos, zi, row, x):
     return x
 
 
-# indices of the scalar parameters (``SensorChain._kernel_params``)
+# indices of the scalar parameters (``SensorChain._kernel_setup``)
 P_SIGMA, P_FS2, P_FS3, P_LSB2, P_LSB3, P_QUANTISE, P_LENGTH, P_ORIGIN, P_SPACING, P_ODR_PERIOD = range(10)
 P_CLOSED, P_SETPOINT, P_AGC_KI, P_AGC_KP, P_PLL_KI, P_PLL_KP, P_U_MAX, P_FORCE_NOMINAL = range(10, 18)
 P_OMEGA_NOMINAL, P_PULL, P_TOL_A, P_TOL_P, P_READY_COUNT = range(18, 23)
-N_PARAMS = 23
-# rows of the drive state (``SensorChain._kernel_drive_state``)
-D_PHASE, D_AGC, D_PLL, D_FORCE, D_OMEGA, D_LAST = range(6)
+P_THERMAL, P_PSD2, P_PSD3, P_REGULAR, P_UNDAMPED, P_N_COEFFS, P_RAW_RATE = range(23, 30)
+N_PARAMS = 30
+# rows of the chain state arrays (``SensorChain._drive_state`` (D_ROWS, B), ``_flags`` (F_ROWS, B) bool)
+from gyro_sim_ros.sensor.chain import (  # noqa: E402  (numba-free module: the layout is defined there)
+    D_AGC, D_FORCE, D_LAST, D_OMEGA, D_PENDING_DEFL, D_PHASE, D_PLL, D_ROWS, D_THETA, F_PENDING_CLIP, F_READY)
+# rows of the per-instant outputs: rows_f (R, 3, B), rows_b (R, 2, B)
+RF_DRIVE_AMP, RF_SENSE_AMP, RF_DEFL = range(3)
+RB_READY, RB_CLIP = range(2)
+# triad parameters (``GyroTriad._kernel_setup``)
+T_ROT_RE, T_ROT_IM, T_SF, T_ZRO, T_LIMIT, T_DEFL_LIMIT, T_PHI, T_GM_SCALE, T_WALK_SCALE, T_BIAS_ACTIVE = range(10)
+N_TRIAD_PARAMS = 10
+# rows of a triad reading block: fout (R, 6, 3) (the GyroReading float fields in order),
+# bout (R, 3, 3) bool (its flags), extra (R, 5): stamp, max |u| / L of each beam, warning flag
+O_RATE, O_IN_PHASE, O_QUADRATURE, O_TRUE_RATE, O_DRIVE_AMP, O_SENSE_AMP = range(6)
+B_READY, B_SATURATED, B_LARGE = range(3)
+X_STAMP, X_DEFL, X_WARN = 0, 1, 4
+# counts of one triad_substep (``incr``)
+C_SATURATIONS, C_ADC_CLIPS, C_LARGE, C_NOT_READY = range(4)
+# the result of chain_substep / triad_substep: bits (low byte) + K << R_K_SHIFT + ODR instants << R_ODR_SHIFT;
+# bits: the bank_advance status (1, 2: nothing done), then
+S_COUNTS = 4          # some count in ``incr`` is non-zero
+S_WARN = 8            # some reading has extra[r, X_WARN] set
+S_CAPACITY = 16       # an output or scratch array is too small for the sub-step: nothing done
+R_K_SHIFT = 8
+R_ODR_SHIFT = 32
 
 
 @numba.njit(cache=True)
-def substep_outputs(params, first_index, odr_index, end_s, h, tips, noise, carrier, sos_sense, zi_sense,
-                    sos_drive, zi_drive, z_state, pending_defl, pending_clip, ready, drive, run):
-    """Everything of ``SensorChain._substep`` after the engine call (K >= 0 samples).
+def _sample_work(params, first_index, odr_index, n_odr, tips, draws, noise_at, carrier, sos_sense,
+                 zi_sense, sos_drive, zi_drive, z_state, drive, flags, times, measured, stamps, rows_f,
+                 rows_c, rows_b):
+    """Steps 2.-3. of ``SensorChain._substep`` and its ODR outputs (K >= 0 samples).
 
-    ``params`` (N_PARAMS,) scalar parameters (P_* indices); ``first_index`` global index
-    of the first raw sample; ``odr_index`` next ODR instant; ``tips`` (B, K, 2) true tip
-    displacements; ``noise`` (B, K, 2) standard normal pick-off draws, or an empty array
-    (no pick-off noise); ``carrier`` (B, K) exp(i theta) of the NCO; ``zi_sense``
-    (4B, n, 2), ``zi_drive`` (2B, n, 2) low-pass states (updated in place). Read only:
-    ``z_state`` (3, B) complex [z_sense, z_drive, z_ref] of the previous sub-step,
-    ``pending_defl``/``pending_clip`` (B,) window state since the last ODR instant,
-    ``ready`` (B,) drive_ready flags, ``drive`` (6, B) drive state (D_* rows), ``run``
-    (B,) ready run lengths.
-
-    Returns (times (K,), measured (B, K, 2), stamps (R,), z (R + 1, 4, B) complex
-    [z_sense, z_drive, z_ref, z_rel], amp (R + 1, 2, B) [|z_drive|, |z_sense|],
-    defl (R + 1, B), clip (R + 1, B), ready_out (R, B), new drive (6, B), new run (B,),
-    new ready (B,)), row R of z / defl / clip being the new z_state / pending state.
+    ``tips`` (B, K, 2) true tip displacements; pick-off draws at ``draws[noise_at:]``
+    ((B, K, 2) in C order; ``noise_at`` < 0: no pick-off noise); ``carrier`` (B, K)
+    exp(i theta) of the NCO; ``zi_sense`` (4B, n, 2), ``zi_drive`` (2B, n, 2) low-pass
+    states, ``z_state`` (3, B) [z_sense, z_drive, z_ref], the pending window state in
+    ``drive[D_PENDING_DEFL]`` and ``flags[F_PENDING_CLIP]``: all updated in place.
+    Writes ``times`` (K,), ``measured`` (B, K, 2) and, per ODR instant r < ``n_odr``,
+    ``stamps[r]``, ``rows_c[r]`` = z_rel, ``rows_f[r]`` (RF_* rows), ``rows_b[r]`` (RB_*).
     """
     count = tips.shape[0]
     k = tips.shape[1]
@@ -72,16 +204,11 @@ def substep_outputs(params, first_index, odr_index, end_s, h, tips, noise, carri
     lsb3 = params[P_LSB3]
     quantise = params[P_QUANTISE] != 0.0
     length = params[P_LENGTH]
-    with_noise = noise.shape[0] == count and noise.shape[1] == k
-    times = np.empty(k)
+    with_noise = noise_at >= 0
     for n in range(k):
         times[n] = origin + float(first_index + n) * spacing
     # ODR instants in (start, end]: the filtered value at the last raw sample <= t_o
-    n_odr = 0
     odr_period = params[P_ODR_PERIOD]
-    while origin + float(odr_index + n_odr) * odr_period <= end_s + 1e-12:
-        n_odr += 1
-    stamps = np.empty(n_odr)
     ends = np.empty(n_odr, dtype=np.int64)
     for r in range(n_odr):
         t_o = origin + float(odr_index + r) * odr_period
@@ -96,28 +223,73 @@ def substep_outputs(params, first_index, odr_index, end_s, h, tips, noise, carri
             else:
                 lo = mid + 1
         ends[r] = lo - 1
-    measured = np.empty((count, k, 2))
-    filtered = np.empty((6, count, k))        # sense: u2 sin, u2 cos, u3 sin, u3 cos; drive: u3 sin, u3 cos
-    peak = np.empty((count, k))
-    clipped = np.zeros((count, k), dtype=np.bool_)
+    single = sos_sense.shape[0] == 1 and sos_drive.shape[0] == 1
+    sb0 = sb1 = sb2 = sa1 = sa2 = db0 = db1 = db2 = da1 = da2 = 0.0
+    if single:                                # one section each (order 2): the states in registers
+        sb0 = sos_sense[0, 0]
+        sb1 = sos_sense[0, 1]
+        sb2 = sos_sense[0, 2]
+        sa1 = sos_sense[0, 4]
+        sa2 = sos_sense[0, 5]
+        db0 = sos_drive[0, 0]
+        db1 = sos_drive[0, 1]
+        db2 = sos_drive[0, 2]
+        da1 = sos_drive[0, 4]
+        da2 = sos_drive[0, 5]
+    # rows r < n_odr: the instants (window [stop_{r-1}, stop_r), stop_r = ends[r] + 1, phasors at
+    # sample ends[r]); row n_odr: the end of the sub-step (window up to K, phasors at K - 1)
+    rows = n_odr + 1
+    captured = np.empty((rows, 6))            # filter outputs at a row's sample (u2 sin, u2 cos, u3 sin,
+    tops = np.empty(rows)                     # u3 cos; drive u3 sin, u3 cos), window max |u| / L, clip
+    hits = np.empty(rows, dtype=np.bool_)
     for b in range(count):
+        p0 = q0 = p1 = q1 = p2 = q2 = p3 = q3 = p4 = q4 = p5 = q5 = 0.0
+        if single:
+            p0 = zi_sense[b, 0, 0]
+            q0 = zi_sense[b, 0, 1]
+            p1 = zi_sense[count + b, 0, 0]
+            q1 = zi_sense[count + b, 0, 1]
+            p2 = zi_sense[2 * count + b, 0, 0]
+            q2 = zi_sense[2 * count + b, 0, 1]
+            p3 = zi_sense[3 * count + b, 0, 0]
+            q3 = zi_sense[3 * count + b, 0, 1]
+            p4 = zi_drive[b, 0, 0]
+            q4 = zi_drive[b, 0, 1]
+            p5 = zi_drive[count + b, 0, 0]
+            q5 = zi_drive[count + b, 0, 1]
+        window = 0                            # the window of the next sample
+        top = drive[D_PENDING_DEFL, b]        # the pending state opens window 0
+        hit = flags[F_PENDING_CLIP, b]
+        capture = 0                           # the next row to capture (rows with no sample: none)
+        while capture < n_odr and ends[capture] < 0:
+            capture += 1
         for n in range(k):
+            while window < n_odr and n > ends[window]:
+                tops[window] = top            # window closed (empty ones keep their start values)
+                hits[window] = hit
+                window += 1
+                top = 0.0
+                hit = False
             t2 = tips[b, n, 0]
             t3 = tips[b, n, 1]
             a2 = abs(t2)
             a3 = abs(t3)
-            peak[b, n] = a2 if a2 >= a3 or a2 != a2 else a3     # max, NaN-propagating
+            # max(p) / L == max(p / L): the rounded division is monotone
+            p = (a2 if a2 >= a3 or a2 != a2 else a3) / length      # max, NaN-propagating
+            if p > top or p != p:
+                top = p                       # NaN is sticky (p > NaN is False)
             if with_noise:
-                m2 = noise[b, n, 0] * sigma + t2
-                m3 = noise[b, n, 1] * sigma + t3
+                at = noise_at + 2 * (b * k + n)
+                m2 = draws[at] * sigma + t2
+                m3 = draws[at + 1] * sigma + t3
             else:
                 m2 = t2
                 m3 = t3
             if abs(m2) > fs2:
-                clipped[b, n] = True
+                hit = True
                 m2 = fs2 if m2 > 0.0 else -fs2
             if abs(m3) > fs3:
-                clipped[b, n] = True
+                hit = True
                 m3 = fs3 if m3 > 0.0 else -fs3
             if quantise:
                 m2 = np.rint(m2 / lsb2) * lsb2
@@ -127,77 +299,111 @@ def substep_outputs(params, first_index, odr_index, end_s, h, tips, noise, carri
             c = carrier[b, n]
             s2 = 2.0 * c.imag
             c2 = 2.0 * c.real
-            filtered[0, b, n] = _sos_step(sos_sense, zi_sense, b, m2 * s2)
-            filtered[1, b, n] = _sos_step(sos_sense, zi_sense, count + b, m2 * c2)
-            filtered[2, b, n] = _sos_step(sos_sense, zi_sense, 2 * count + b, m3 * s2)
-            filtered[3, b, n] = _sos_step(sos_sense, zi_sense, 3 * count + b, m3 * c2)
-            filtered[4, b, n] = _sos_step(sos_drive, zi_drive, b, m3 * s2)
-            filtered[5, b, n] = _sos_step(sos_drive, zi_drive, count + b, m3 * c2)
-    rows = n_odr + 1
-    z = np.empty((rows, 4, count), dtype=np.complex128)
-    amp = np.empty((rows, 2, count))
-    defl = np.empty((rows, count))
-    clip = np.empty((rows, count), dtype=np.bool_)
-    ready_out = np.empty((n_odr, count), dtype=np.bool_)
-    pos = 0
-    for r in range(rows):
-        j = ends[r] if r < n_odr else k - 1
-        stop = j + 1 if r < n_odr else k
-        for b in range(count):
+            v0 = m2 * s2
+            v1 = m2 * c2
+            v2 = m3 * s2
+            v3 = m3 * c2
+            if single:                        # _sos_step, the six recursions interleaved
+                y0 = sb0 * v0 + p0
+                y1 = sb0 * v1 + p1
+                y2 = sb0 * v2 + p2
+                y3 = sb0 * v3 + p3
+                y4 = db0 * v2 + p4
+                y5 = db0 * v3 + p5
+                p0 = sb1 * v0 - sa1 * y0 + q0
+                p1 = sb1 * v1 - sa1 * y1 + q1
+                p2 = sb1 * v2 - sa1 * y2 + q2
+                p3 = sb1 * v3 - sa1 * y3 + q3
+                p4 = db1 * v2 - da1 * y4 + q4
+                p5 = db1 * v3 - da1 * y5 + q5
+                q0 = sb2 * v0 - sa2 * y0
+                q1 = sb2 * v1 - sa2 * y1
+                q2 = sb2 * v2 - sa2 * y2
+                q3 = sb2 * v3 - sa2 * y3
+                q4 = db2 * v2 - da2 * y4
+                q5 = db2 * v3 - da2 * y5
+            else:
+                y0 = _sos_step(sos_sense, zi_sense, b, v0)
+                y1 = _sos_step(sos_sense, zi_sense, count + b, v1)
+                y2 = _sos_step(sos_sense, zi_sense, 2 * count + b, v2)
+                y3 = _sos_step(sos_sense, zi_sense, 3 * count + b, v3)
+                y4 = _sos_step(sos_drive, zi_drive, b, v2)
+                y5 = _sos_step(sos_drive, zi_drive, count + b, v3)
+            while capture < rows and (ends[capture] if capture < n_odr else k - 1) == n:
+                captured[capture, 0] = y0
+                captured[capture, 1] = y1
+                captured[capture, 2] = y2
+                captured[capture, 3] = y3
+                captured[capture, 4] = y4
+                captured[capture, 5] = y5
+                capture += 1
+        while window < n_odr:                 # windows past the last sample: empty
+            tops[window] = top
+            hits[window] = hit
+            window += 1
+            top = 0.0
+            hit = False
+        tops[n_odr] = top
+        hits[n_odr] = hit
+        if single:
+            zi_sense[b, 0, 0] = p0
+            zi_sense[b, 0, 1] = q0
+            zi_sense[count + b, 0, 0] = p1
+            zi_sense[count + b, 0, 1] = q1
+            zi_sense[2 * count + b, 0, 0] = p2
+            zi_sense[2 * count + b, 0, 1] = q2
+            zi_sense[3 * count + b, 0, 0] = p3
+            zi_sense[3 * count + b, 0, 1] = q3
+            zi_drive[b, 0, 0] = p4
+            zi_drive[b, 0, 1] = q4
+            zi_drive[count + b, 0, 0] = p5
+            zi_drive[count + b, 0, 1] = q5
+        for r in range(rows):
+            j = ends[r] if r < n_odr else k - 1
             if j >= 0:
-                zs = complex(filtered[0, b, j], filtered[1, b, j])
-                zr = complex(filtered[2, b, j], filtered[3, b, j])
-                zd = complex(filtered[4, b, j], filtered[5, b, j])
+                zs = complex(captured[r, 0], captured[r, 1])
+                zr = complex(captured[r, 2], captured[r, 3])
+                zd = complex(captured[r, 4], captured[r, 5])
             else:
                 zs = z_state[0, b]
                 zd = z_state[1, b]
                 zr = z_state[2, b]
-            amp_r = abs(zr)
-            ref = zr.conjugate() / complex(amp_r if amp_r > 0 else 1.0, 0.0)
-            z[r, 0, b] = zs
-            z[r, 1, b] = zd
-            z[r, 2, b] = zr
-            z[r, 3, b] = zs * ref
-            amp[r, 0, b] = abs(zd)
-            amp[r, 1, b] = abs(zs)
-            # window [pos, stop) merged into the pending state (reset at each instant);
-            # max(p) / L == max(p / L): the rounded division is monotone
-            top = pending_defl[b] if r == 0 else 0.0
-            hit = pending_clip[b] if r == 0 else False
-            for n in range(pos, stop):
-                p = peak[b, n] / length
-                if p > top or p != p:
-                    top = p                  # NaN is sticky (p > NaN is False)
-                hit = hit or clipped[b, n]
-            defl[r, b] = top
-            clip[r, b] = hit
             if r < n_odr:
-                ready_out[r, b] = ready[b]
-        if stop > pos:
-            pos = stop
-    new_drive, new_run, new_ready = _drive_loop(params, h, amp[n_odr, 0], z[n_odr, 1], drive, run)
-    return times, measured, stamps, z, amp, defl, clip, ready_out, new_drive, new_run, new_ready
+                amp_r = abs(zr)
+                ref = zr.conjugate() / complex(amp_r if amp_r > 0 else 1.0, 0.0)
+                rows_c[r, b] = zs * ref
+                rows_f[r, RF_DRIVE_AMP, b] = abs(zd)
+                rows_f[r, RF_SENSE_AMP, b] = abs(zs)
+                rows_f[r, RF_DEFL, b] = tops[r]
+                rows_b[r, RB_READY, b] = flags[F_READY, b]
+                rows_b[r, RB_CLIP, b] = hits[r]
+            else:
+                z_state[0, b] = zs
+                z_state[1, b] = zd
+                z_state[2, b] = zr
+                drive[D_PENDING_DEFL, b] = tops[r]
+                flags[F_PENDING_CLIP, b] = hits[r]
 
 
 @numba.njit(cache=True)
-def _drive_loop(params, h, amps, z_drive, drive, run):
+def _drive_loop(params, h, z_drive, drive, run, flags):
     """``SensorChain._loop_update`` (AGC + PLL, drive_ready), beam by beam, same operations.
 
-    ``amps`` (B,) |z_drive|; ``drive`` (6, B) the D_* rows; ``run`` (B,) ready run
-    lengths. Returns fresh (drive (6, B), run (B,), ready (B,)).
+    ``z_drive`` (B,) the drive phasors at the end of the sub-step; ``drive`` (D_ROWS, B),
+    ``run`` (B,) ready run lengths and ``flags[F_READY]`` updated in place (each beam's old
+    values read before its new ones are written).
     """
-    count = amps.shape[0]
+    count = z_drive.shape[0]
     pi = math.pi
     half_pi = 0.5 * pi
     two_pi = 2.0 * math.pi
-    new = drive.copy()
-    new_run = np.empty_like(run)
-    ready = np.empty(count, dtype=np.bool_)
     closed = params[P_CLOSED] != 0.0
     setpoint = params[P_SETPOINT]
+    amps = np.empty(count)
     for i in range(count):
         zd = z_drive[i]
-        new[D_PHASE, i] = (math.atan2(zd.imag, zd.real) + half_pi + pi) % two_pi - pi
+        amps[i] = abs(zd)
+        drive[D_PHASE, i] = (math.atan2(zd.imag, zd.real) + half_pi + pi) % two_pi - pi
     if closed and h > 0:
         agc_ki = params[P_AGC_KI]
         agc_kp = params[P_AGC_KP]
@@ -215,26 +421,366 @@ def _drive_loop(params, h, amps, z_drive, drive, run):
             integral = drive[D_AGC, i] + agc_ki * error * h
             u = agc_kp * error + integral
             if not ((u > u_max) | (u < 0.0)):
-                new[D_AGC, i] = integral
-            new[D_FORCE, i] = (0.0 if u < 0.0 else (u_max if u > u_max else u)) * force_nominal
+                drive[D_AGC, i] = integral
+            drive[D_FORCE, i] = (0.0 if u < 0.0 else (u_max if u > u_max else u)) * force_nominal
             # PLL: PI on the phase error, gated until the pick-off amplitude is usable
-            e = new[D_PHASE, i] if a > usable_level else 0.0
+            e = drive[D_PHASE, i] if a > usable_level else 0.0
             p = drive[D_PLL, i] + pll_ki * e * h
             p = -pull if p < -pull else (pull if p > pull else p)
-            new[D_PLL, i] = p
+            drive[D_PLL, i] = p
             q = pll_kp * e + p
-            new[D_OMEGA, i] = omega_nominal + (-pull if q < -pull else (pull if q > pull else q))
+            drive[D_OMEGA, i] = omega_nominal + (-pull if q < -pull else (pull if q > pull else q))
     ready_count = params[P_READY_COUNT]
     for i in range(count):
         a = amps[i]
         if closed:
-            ok = (abs(a / setpoint - 1.0) < params[P_TOL_A]) and (abs(new[D_PHASE, i]) < params[P_TOL_P])
+            ok = (abs(a / setpoint - 1.0) < params[P_TOL_A]) and (abs(drive[D_PHASE, i]) < params[P_TOL_P])
         else:
             # open loop: the amplitude is not regulated; ready once it has settled
             floor = 1e-30 if 1e-30 > a else a          # Python max(a, 1e-30)
             change = abs(a - drive[D_LAST, i]) / floor
             ok = change < 1e-4 and a > 0.0
-        new_run[i] = run[i] + 1 if ok else 0
-        ready[i] = new_run[i] >= ready_count
-        new[D_LAST, i] = a
-    return new, new_run, ready
+        run[i] = run[i] + 1 if ok else 0
+        flags[F_READY, i] = run[i] >= ready_count
+        drive[D_LAST, i] = a
+
+
+# The chain's arrays travel in four arenas (one argument each: the call costs ~0.1 us per
+# array argument): F float64, C complex128, I int64, and the flags (F_ROWS, B) bool; I starts
+# with the layout (L_* entries: sizes, then offsets into F, C, I). ``SensorChain._kernel_setup``
+# builds them and rebinds the state attributes to views of them.
+(L_COUNT, L_COLS, L_BLOCKS, L_SIZE, L_SENSE_SECTIONS, L_DRIVE_SECTIONS, L_PARAMS, L_MATRIX, L_SCALES, L_TIP,
+ L_SOS_SENSE, L_SOS_DRIVE, L_KEY, L_INFO, L_STATES, L_DRIVE, L_ZI_SENSE, L_ZI_DRIVE, L_PACKED, L_Z_STATE,
+ L_BLOCK_INDEX, L_RUN, L_BITGEN) = range(23)
+N_LAYOUT = 23
+# the triad's arenas: TF float64 = R_k^T (B, 3, 3), lever arms (0 or B, 3), T_* parameters, bias
+# state (3, B); TI int64 = [lever rows] + counts (4,) + the bias Generator's pointers (3,); TB
+# bool = the large-deflection state (B,)
+TI_LEVER, TI_INCR, TI_BITGEN = 0, 1, 5
+
+
+@numba.njit(cache=True)
+def _chain_arrays(arena_f, arena_c, arena_i):
+    """The chain's arrays as views of its arenas (see the L_* layout)."""
+    count = arena_i[L_COUNT]
+    cols = arena_i[L_COLS]
+    n_blocks = arena_i[L_BLOCKS]
+    size = arena_i[L_SIZE]
+    ns = arena_i[L_SENSE_SECTIONS]
+    nd = arena_i[L_DRIVE_SECTIONS]
+    at = arena_i[L_PARAMS]
+    params = arena_f[at:at + N_PARAMS]
+    at = arena_i[L_MATRIX]
+    matrix = arena_f[at:at + 19 * cols].reshape((19, cols))
+    at = arena_i[L_SCALES]
+    scales = arena_f[at:at + n_blocks]
+    at = arena_i[L_TIP]
+    tip_output = arena_f[at:at + 2 * size].reshape((2, size))
+    at = arena_i[L_SOS_SENSE]
+    sos_sense = arena_f[at:at + 6 * ns].reshape((ns, 6))
+    at = arena_i[L_SOS_DRIVE]
+    sos_drive = arena_f[at:at + 6 * nd].reshape((nd, 6))
+    at = arena_i[L_KEY]
+    key = arena_f[at:at + 8 * count].reshape((count, 8))
+    at = arena_i[L_INFO]
+    info = arena_f[at:at + 2]
+    at = arena_i[L_STATES]
+    states = arena_f[at:at + count * size].reshape((count, size))
+    at = arena_i[L_DRIVE]
+    drive = arena_f[at:at + D_ROWS * count].reshape((D_ROWS, count))
+    at = arena_i[L_ZI_SENSE]
+    zi_sense = arena_f[at:at + 8 * count * ns].reshape((4 * count, ns, 2))
+    at = arena_i[L_ZI_DRIVE]
+    zi_drive = arena_f[at:at + 4 * count * nd].reshape((2 * count, nd, 2))
+    at = arena_i[L_PACKED]
+    packed = arena_c[at:at + count * (2 * size + 4) * (size // 2)].reshape((count, 2 * size + 4, size // 2))
+    at = arena_i[L_Z_STATE]
+    z_state = arena_c[at:at + 3 * count].reshape((3, count))
+    at = arena_i[L_BLOCK_INDEX]
+    blocks = arena_i[at:at + 4 * n_blocks].reshape((n_blocks, 4))
+    at = arena_i[L_RUN]
+    run = arena_i[at:at + count]
+    at = arena_i[L_BITGEN]
+    bitgen = arena_i[at:at + 3]
+    return (params, matrix, scales, blocks, tip_output, sos_sense, sos_drive, packed, key, info, states, drive, run,
+            z_state, zi_sense, zi_drive, bitgen)
+
+
+@numba.njit(cache=True)
+def chain_substep(arena_f, arena_c, arena_i, flags, spring, inputs, end_s, start_s, raw_index, odr_index,
+                  engine_done, draws, tips, carrier, raw, raw_at, stamps, rows_f, rows_c, rows_b):
+    """One ``SensorChain._substep`` (the arrays in their arenas: :func:`_chain_arrays`)."""
+    (params, matrix, scales, blocks, tip_output, sos_sense, sos_drive, packed, key, info, states, drive, run,
+     z_state, zi_sense, zi_drive, bitgen) = _chain_arrays(arena_f, arena_c, arena_i)
+    return _chain_substep(params, matrix, scales, blocks, tip_output, sos_sense, sos_drive, packed, key, info,
+                          states, drive, run, flags, z_state, zi_sense, zi_drive, bitgen, spring, inputs, end_s,
+                          start_s, raw_index, odr_index, engine_done, draws, tips, carrier, raw, raw_at, stamps,
+                          rows_f, rows_c, rows_b)
+
+
+@numba.njit(cache=True)
+def _chain_substep(params, matrix, scales, blocks, tip_output, sos_sense, sos_drive, packed, key, info, states,
+                   drive, run, flags, z_state, zi_sense, zi_drive, bitgen, spring, inputs, end_s, start_s,
+                   raw_index, odr_index, engine_done, draws, tips, carrier, raw, raw_at, stamps, rows_f, rows_c,
+                   rows_b):
+    """One ``SensorChain._substep`` from ``start_s`` (the chain's time) to ``end_s`` (same operations).
+
+    Constants: ``params`` (N_PARAMS,), the engine's ``_LinearMap`` arrays (``matrix``,
+    ``scales``, ``blocks``, ``tip_output``) and the low-pass sections. State, updated in
+    place: the operator buffers of ``bank_advance`` (``packed``, ``key``, ``info``), the
+    bank's ``states`` (B, s), ``drive`` (D_ROWS, B), ``run`` (B,), ``flags`` (F_ROWS, B),
+    ``z_state`` (3, B), ``zi_sense``, ``zi_drive``; ``bitgen``: the pointers of the noise
+    Generator's bit generator (G_* entries; all 0: ``draws`` made by the caller). Inputs:
+    ``spring`` (B, 2), ``inputs`` (3, B, 3) = omega, omega', specific force, held. The raw
+    grid and the ODR instants follow from the next raw index ``raw_index`` and ODR index
+    ``odr_index`` (``SensorChain._grid``: K samples, R instants). ``draws`` (scratch): the
+    sub-step's standard normal draws (thermal (2, B, 2) first when P_THERMAL and h > 0, then
+    the pick-off (B, K, 2)), drawn here unless ``engine_done`` (with ``engine_done`` the caller
+    has stepped the bank and gives ``tips`` (B, K, 2) and ``carrier`` (B, K), else those two are
+    not read). Outputs: times (K,) then measured (B, K, 2) at ``raw[raw_at:]``, the ODR rows of
+    :func:`_sample_work`. Returns bits + K << R_K_SHIFT + R << R_ODR_SHIFT, the bits being the
+    ``bank_advance`` status (non-zero, only without ``engine_done``: nothing was changed but
+    the operator buffers) or S_CAPACITY (nothing changed).
+    """
+    w = inputs[0]
+    count = w.shape[0]
+    # the sub-step's grid (SensorChain._grid, the same operations)
+    origin = params[P_ORIGIN]
+    spacing = params[P_SPACING]
+    h = end_s - start_s
+    k = math.ceil((end_s - origin) * params[P_RAW_RATE] - 1e-9) - raw_index
+    if k < 0:
+        k = 0
+    offset = origin + float(raw_index) * spacing - start_s
+    first_offset = 0.0 if 0.0 > offset else offset          # Python max(offset, 0.0)
+    n_odr = 0                                                # ODR instants in (start, end]
+    odr_period = params[P_ODR_PERIOD]
+    bound = end_s + 1e-12
+    while origin + float(odr_index + n_odr) * odr_period <= bound:
+        n_odr += 1
+    thermal = 4 * count if params[P_THERMAL] != 0.0 and h > 0 else 0
+    pickoff = 2 * count * k if params[P_SIGMA] > 0 and k else 0
+    noise_at = thermal if pickoff else -1
+    sizes = (k << R_K_SHIFT) + (n_odr << R_ODR_SHIFT)
+    stop = raw_at + k * (1 + 2 * count)
+    if stop > raw.shape[0] or thermal + pickoff > draws.shape[0] or n_odr > stamps.shape[0]:
+        return S_CAPACITY + sizes
+    times = raw[raw_at:raw_at + k]
+    measured = raw[raw_at + k:stop].reshape((count, k, 2))
+    first_index = raw_index
+    if not engine_done:
+        if bitgen[G_NEXT_UINT64] != 0:
+            standard_normal_into(bitgen, draws[:thermal + pickoff])
+        tip_force = np.zeros((count, 2))
+        amplitude = np.zeros((count, 2))
+        if params[P_THERMAL] != 0.0 and h > 0:
+            # sqrt(S / 2h), sqrt(2 S / 2h) of the thermomechanical forces
+            static2 = math.sqrt(params[P_PSD2] / (2.0 * h))
+            static3 = math.sqrt(params[P_PSD3] / (2.0 * h))
+            band2 = math.sqrt(2.0 * params[P_PSD2] / (2.0 * h))
+            band3 = math.sqrt(2.0 * params[P_PSD3] / (2.0 * h))
+            for b in range(count):
+                tip_force[b, 0] = draws[2 * b] * static2
+                tip_force[b, 1] = draws[2 * b + 1] * static3
+                amplitude[b, 0] = draws[2 * count + 2 * b] * band2
+                amplitude[b, 1] = draws[2 * count + 2 * b + 1] * band3 + drive[D_FORCE, b]
+        else:
+            for b in range(count):
+                amplitude[b, 1] = drive[D_FORCE, b]
+        tips = np.empty((count, k, 2))
+        carrier = np.empty((count, k), dtype=np.complex128)
+        status = bank_advance(matrix, int(params[P_N_COEFFS]), scales, blocks, tip_output,
+                              params[P_UNDAMPED] != 0.0, w, inputs[1], tip_force, inputs[2], amplitude, spring,
+                              drive[D_OMEGA], drive[D_THETA], h, np.empty(0), True, first_offset,
+                              params[P_SPACING], k, params[P_REGULAR], OP_CACHED, packed, key, info, states,
+                              states, tips, carrier)
+        if status != 0:
+            return status + sizes
+    two_pi = 2.0 * math.pi
+    for b in range(count):
+        drive[D_THETA, b] = (drive[D_THETA, b] + drive[D_OMEGA, b] * h) % two_pi
+    _sample_work(params, first_index, odr_index, n_odr, tips, draws, noise_at, carrier, sos_sense,
+                 zi_sense, sos_drive, zi_drive, z_state, drive, flags, times, measured, stamps, rows_f, rows_c,
+                 rows_b)
+    _drive_loop(params, h, z_state[1], drive, run, flags)
+    return sizes
+
+
+@numba.njit(cache=True)
+def beam_inputs(velocity, acceleration, angular_velocity, angular_acceleration, gravity, rotations_t, lever,
+                inputs):
+    """``GyroTriad.beam_inputs`` of a ``BaseMotion``'s vectors into ``inputs`` (3, B, 3): omega_k,
+    omega_dot_k, f_k (the same products: ``motion.cross3``, and numpy's 3 x 3 matmuls).
+
+    ``rotations_t`` (B, 3, 3) R_k^T; ``lever`` (B, 3) lever arms, or (0, 3) for none."""
+    w0, w1, w2 = angular_velocity[0], angular_velocity[1], angular_velocity[2]
+    d0, d1, d2 = angular_acceleration[0], angular_acceleration[1], angular_acceleration[2]
+    v0, v1, v2 = velocity[0], velocity[1], velocity[2]
+    # specific force dV/dt + omega x V - g (BaseMotion.specific_force)
+    s0 = acceleration[0] + (w1 * v2 - w2 * v1) - gravity[0]
+    s1 = acceleration[1] + (w2 * v0 - w0 * v2) - gravity[1]
+    s2 = acceleration[2] + (w0 * v1 - w1 * v0) - gravity[2]
+    count = rotations_t.shape[0]
+    root = np.empty((count, 3))
+    if lever.shape[0]:
+        # f + lever @ ([w]x [w]x + [dw]x)^T, the products as numpy's 3 x 3 gemm (fma chain over k)
+        cw = np.array([[0.0, -w2, w1], [w2, 0.0, -w0], [-w1, w0, 0.0]])
+        cdw = np.array([[0.0, -d2, d1], [d2, 0.0, -d0], [-d1, d0, 0.0]])
+        m = np.empty((3, 3))
+        for i in range(3):
+            for j in range(3):
+                m[i, j] = _fma(cw[i, 2], cw[2, j], _fma(cw[i, 1], cw[1, j], cw[i, 0] * cw[0, j])) + cdw[i, j]
+        s = np.array([s0, s1, s2])
+        for b in range(count):
+            for j in range(3):      # (lever @ m.T)[b, j] = sum_i lever[b, i] m[j, i]
+                p = _fma(lever[b, 2], m[j, 2], _fma(lever[b, 1], m[j, 1], lever[b, 0] * m[j, 0]))
+                root[b, j] = s[j] + p
+    else:
+        for b in range(count):
+            root[b, 0] = s0
+            root[b, 1] = s1
+            root[b, 2] = s2
+    for b in range(count):
+        for i in range(3):
+            r0 = rotations_t[b, i, 0]
+            r1 = rotations_t[b, i, 1]
+            r2 = rotations_t[b, i, 2]
+            inputs[0, b, i] = _dot3(r0, r1, r2, w0, w1, w2)
+            inputs[1, b, i] = _dot3(r0, r1, r2, d0, d1, d2)
+            inputs[2, b, i] = _dot3(r0, r1, r2, root[b, 0], root[b, 1], root[b, 2])
+
+
+@numba.njit(cache=True)
+def _readings(tparams, n_odr, stamps, rows_f, rows_c, rows_b, true_rate, bias, bias_draws, large_prev,
+              fout, bout, extra, incr):
+    """``GyroTriad._readings_of`` of the ``n_odr`` instants (same operations): calibrated rate,
+    in-phase and quadrature, the bias terms (``BiasModel.next``, state ``bias`` (3, 3) = turn-on,
+    GM, walk, updated in place; draws (R, 2, 3) flat), clipping, flags, the large-deflection
+    warning state ``large_prev`` (in place), counts (``incr``, C_* entries). Returns the S_* bits."""
+    rotation = complex(tparams[T_ROT_RE], tparams[T_ROT_IM])
+    sf = tparams[T_SF]
+    zro = tparams[T_ZRO]
+    limit = tparams[T_LIMIT]
+    defl_limit = tparams[T_DEFL_LIMIT]
+    phi = tparams[T_PHI]
+    gm_scale = tparams[T_GM_SCALE]
+    walk_scale = tparams[T_WALK_SCALE]
+    active = tparams[T_BIAS_ACTIVE] != 0.0
+    count = rows_c.shape[1]
+    result = 0
+    incr[:] = 0
+    for r in range(n_odr):
+        extra[r, X_STAMP] = stamps[r]
+        any_large = False
+        new_large = False
+        for b in range(count):
+            z = _cmul(rows_c[r, b], rotation)
+            real = z.real
+            rate = (real - zro) / sf
+            fout[r, O_IN_PHASE, b] = real / sf
+            fout[r, O_QUADRATURE, b] = z.imag / sf
+            if active:
+                at = 6 * r + b
+                bias[1, b] = phi * bias[1, b] + gm_scale * bias_draws[at]
+                bias[2, b] = bias[2, b] + walk_scale * bias_draws[at + 3]
+            rate = rate + (bias[0, b] + bias[1, b] + bias[2, b])
+            clip = rows_b[r, RB_CLIP, b]
+            saturated = abs(rate) > limit or clip
+            if rate > limit:
+                rate = limit
+            elif rate < -limit:
+                rate = -limit
+            fout[r, O_RATE, b] = rate
+            fout[r, O_TRUE_RATE, b] = true_rate[b]
+            fout[r, O_DRIVE_AMP, b] = rows_f[r, RF_DRIVE_AMP, b]
+            fout[r, O_SENSE_AMP, b] = rows_f[r, RF_SENSE_AMP, b]
+            defl = rows_f[r, RF_DEFL, b]
+            extra[r, X_DEFL + b] = defl
+            large = defl > defl_limit
+            ready = rows_b[r, RB_READY, b]
+            bout[r, B_READY, b] = ready
+            bout[r, B_SATURATED, b] = saturated
+            bout[r, B_LARGE, b] = large
+            if large:
+                any_large = True
+                if not large_prev[b]:
+                    new_large = True
+            if saturated:
+                incr[C_SATURATIONS] += 1
+                result |= S_COUNTS
+            if clip:
+                incr[C_ADC_CLIPS] += 1
+                result |= S_COUNTS
+            if large:
+                incr[C_LARGE] += 1
+                result |= S_COUNTS
+            if not ready:
+                incr[C_NOT_READY] += 1
+                result |= S_COUNTS
+        extra[r, X_WARN] = 0.0
+        if any_large and new_large:
+            extra[r, X_WARN] = 1.0
+            result |= S_WARN
+        for b in range(count):
+            large_prev[b] = bout[r, B_LARGE, b]
+    return result
+
+
+@numba.njit(cache=True)
+def triad_substep(arena_f, arena_c, arena_i, flags, spring, inputs, end_s, start_s, raw_index, odr_index,
+                  engine_done, draws, tips, carrier, raw, raw_at, velocity, acceleration, angular_velocity,
+                  angular_acceleration, gravity, triad_f, triad_i, large_prev, bias_draws, fout, bout, extra, row0):
+    """One sub-step of ``GyroTriad.update``: the arguments of :func:`chain_substep` up to
+    ``raw_at``, then the held motion's vectors, the triad's arenas (TI_* layout), the bias
+    draws (scratch, (R, 2, 3); drawn here when the arena holds the bias Generator's pointers,
+    else made by the caller) and the reading blocks (rows ``row0`` to ``row0 + R - 1`` written).
+
+    :func:`beam_inputs` of the motion into ``inputs`` (3, B, 3) (kept there: with
+    ``engine_done`` they are read, not recomputed), the chain's sub-step, and the readings of
+    its ODR instants (:func:`_readings`). Returns as :func:`_chain_substep`, the bits being
+    the ``bank_advance`` status or S_CAPACITY (nothing changed) or the S_* bits of the readings.
+    """
+    (params, matrix, scales, blocks, tip_output, sos_sense, sos_drive, packed, key, info, states, drive, run,
+     z_state, zi_sense, zi_drive, bitgen) = _chain_arrays(arena_f, arena_c, arena_i)
+    count = drive.shape[1]
+    n_lever = triad_i[TI_LEVER]
+    rotations_t = triad_f[:9 * count].reshape((count, 3, 3))
+    at = 9 * count
+    lever = triad_f[at:at + 3 * n_lever].reshape((n_lever, 3))
+    at += 3 * n_lever
+    tparams = triad_f[at:at + N_TRIAD_PARAMS]
+    at += N_TRIAD_PARAMS
+    bias = triad_f[at:at + 3 * count].reshape((3, count))
+    incr = triad_i[TI_INCR:TI_INCR + 4]
+    bias_bitgen = triad_i[TI_BITGEN:TI_BITGEN + 3]
+    if not engine_done:
+        beam_inputs(velocity, acceleration, angular_velocity, angular_acceleration, gravity, rotations_t,
+                    lever, inputs)
+    rows = fout.shape[0] - row0                  # instants the outputs can take
+    if tparams[T_BIAS_ACTIVE] != 0.0 and bias_draws.shape[0] // 6 < rows:
+        rows = bias_draws.shape[0] // 6
+    if rows < 0:
+        rows = 0
+    stamps = np.empty(rows)
+    rows_f = np.empty((rows, 3, count))
+    rows_c = np.empty((rows, count), dtype=np.complex128)
+    rows_b = np.empty((rows, 2, count), dtype=np.bool_)
+    result = _chain_substep(params, matrix, scales, blocks, tip_output, sos_sense, sos_drive, packed, key, info,
+                            states, drive, run, flags, z_state, zi_sense, zi_drive, bitgen, spring, inputs, end_s,
+                            start_s, raw_index, odr_index, engine_done, draws, tips, carrier, raw, raw_at, stamps,
+                            rows_f, rows_c, rows_b)
+    if result & 0xff:
+        return result
+    n_odr = result >> R_ODR_SHIFT
+    if tparams[T_BIAS_ACTIVE] != 0.0 and bias_bitgen[G_NEXT_UINT64] != 0:
+        standard_normal_into(bias_bitgen, bias_draws[:6 * n_odr])
+    return result + _readings(tparams, n_odr, stamps, rows_f, rows_c, rows_b, angular_velocity, bias, bias_draws,
+                              large_prev, fout[row0:row0 + n_odr], bout[row0:row0 + n_odr],
+                              extra[row0:row0 + n_odr], incr)
+
+
+# numba's cache does not follow the code and constants compiled in from other files
+_HERE = os.path.dirname(__file__)
+refresh_stale_caches(__name__.rsplit(".", 1)[-1], _cached_dispatchers(globals()),
+                     [os.path.join(_HERE, "..", "physics", "kernels.py"),
+                      os.path.join(_HERE, "..", "physics", "operators.py"), os.path.join(_HERE, "chain.py")])

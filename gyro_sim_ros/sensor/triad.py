@@ -11,6 +11,10 @@ at the IMU origin, f = dV/dt + omega x V - g), beam k sees
 Every cross-axis effect (centrifugal detuning, omega2 omega3 and omega1_dot
 quadrature, V x omega specific forces of Section 5.6, g sensitivity) then comes
 out of the beam physics of each axis.
+
+With numba, one ``update`` sub-step is one kernel call (``sensor.kernels.triad_substep``:
+the beam inputs above, the chain's sub-step, the readings); the numpy code here and in
+``chain.py`` is the reference and the fallback (GYRO_SIM_NO_NUMBA=1).
 """
 
 from __future__ import annotations
@@ -25,7 +29,14 @@ from gyro_sim_ros.errors import InputError, ParameterError
 from gyro_sim_ros.physics.motion import BaseMotion
 from gyro_sim_ros.sensor.calibration import Calibration, calibrate
 from gyro_sim_ros.sensor.chain import SensorChain
+from gyro_sim_ros.sensor.chain import _kernel_module as _chain_kernels
+from gyro_sim_ros.sensor.chain import bit_generator_pointers
 from gyro_sim_ros.sensor.config import K_BOLTZMANN, SensorConfig, arw_to_rad_sqrt_s, deg_h_to_rad_s
+
+
+_NO_RAW = (np.zeros(0), np.zeros((3, 0, 2)))
+_POOL = 64            # readings per block of the kernel path
+_EVENTS = 4 | 8       # kernels.S_COUNTS | kernels.S_WARN (checked at the kernel setup)
 
 
 def _cross_matrix(v: np.ndarray) -> np.ndarray:
@@ -89,10 +100,15 @@ def gauss_markov_sigma_rad_s(config: SensorConfig) -> float:
 
 
 class BiasModel:
-    """Turn-on bias + Gauss-Markov bias instability + rate random walk, per axis [rad/s]."""
+    """Turn-on bias + Gauss-Markov bias instability + rate random walk, per axis [rad/s].
+
+    The three terms are the rows of ``state`` (3, count) (the triad kernel updates it in
+    place); ``turn_on``, ``gm`` and ``walk`` read fresh copies of them.
+    """
 
     def __init__(self, config: SensorConfig, rng: np.random.Generator, count: int = 3) -> None:
         noise = config.noise
+        self.state = np.zeros((3, count))
         self.dt = 1.0 / config.electronics.output_rate_hz
         self.turn_on = rng.standard_normal(count) * deg_h_to_rad_s(noise.turn_on_bias_deg_h)
         self.sigma_gm = gauss_markov_sigma_rad_s(config)
@@ -102,6 +118,23 @@ class BiasModel:
         self.walk = np.zeros(count)
         self.rng = rng
         self.active = self.sigma_gm > 0 or self.rrw > 0
+        # the scalar factors of next() (the same left-to-right products as written out there)
+        self.gm_scale = math.sqrt(1 - self.phi**2) * self.sigma_gm
+        self.walk_scale = self.rrw * math.sqrt(self.dt)
+
+    def _row(index: int, doc: str):          # noqa: N805  (class-body helper)
+        def get(self) -> np.ndarray:
+            return self.state[index].copy()
+
+        def set_(self, value) -> None:
+            self.state[index] = value
+
+        return property(get, set_, doc=doc)
+
+    turn_on = _row(0, "Turn-on bias (count,) [rad/s].")
+    gm = _row(1, "Gauss-Markov bias instability (count,) [rad/s].")
+    walk = _row(2, "Rate random walk (count,) [rad/s].")
+    del _row
 
     def next(self) -> np.ndarray:
         """Bias of the next ODR sample (advances the processes by one ODR period)."""
@@ -165,8 +198,12 @@ class GyroTriad:
         self.output_rate_hz = config.electronics.output_rate_hz
         self.counters = {"updates": 0, "readings": 0, "saturations": 0, "adc_clips": 0,
                          "large_deflections": 0, "drive_not_ready": 0}
-        self._raw = (np.zeros(0), np.zeros((3, 0)), np.zeros((3, 0)))
+        self._raw = _NO_RAW                      # (t (K,), measured (3, K, 2)) of the last update
         self._large_prev = np.zeros(3, bool)
+        self._kernel = None                      # kernel-path constants (made on the first update)
+        self._pool = (np.empty((0, 6, 3)),)      # kernel path: blocks of the next readings (see _new_pool)
+        self._pool_at = 0
+        self._loop_period_s = config.drive.loop_period_s
         sf = calibration.scale_factor_m_per_rad_s
         noise, ele = config.noise, config.electronics
         pick = noise.pickoff_noise_m_sqrt_hz ** 2
@@ -178,6 +215,15 @@ class GyroTriad:
         self.rate_noise_density_rad_s_sqrt_hz = np.full(3, density)
         self.rate_variance_rad2_s2 = np.full(3, density**2 * ele.lpf_noise_bandwidth_hz
                                              + gauss_markov_sigma_rad_s(config) ** 2)
+
+    def __getstate__(self) -> dict:
+        """Pickle / deepcopy without the kernel setup (it holds the address of the bias Generator's
+        state); the copy builds its own on its first kernel update."""
+        state = dict(self.__dict__)
+        state["_kernel"] = None
+        state["_pool"] = (np.empty((0, 6, 3)),)
+        state["_pool_at"] = 0
+        return state
 
     # ------------------------------------------------------------------ inputs
     def beam_inputs(self, motion: BaseMotion) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -216,17 +262,148 @@ class GyroTriad:
             raise InputError(f"stamp {stamp!r} is before the triad time {self.time_s!r}")
         readings: list[GyroReading] = []
         if stamp > self.time_s:
-            w, dw, f = self.beam_inputs(self.motion)
-            outs, raw_t, raw_u = self.chain._advance_outs(stamp, w, dw, f)
-            self._raw = (raw_t, raw_u[:, :, 0], raw_u[:, :, 1])
-            if outs:
-                readings = self._readings_of(outs)
+            chain = self.chain
+            kernels = chain._kernels
+            if kernels is None:
+                kernels = chain._kernels = _chain_kernels(chain.use_numba)
+            if kernels:
+                readings = self._update_kernel(kernels, stamp)
+            else:
+                w, dw, f = self.beam_inputs(self.motion)
+                outs, raw_t, raw_u = chain._advance_outs(stamp, w, dw, f)
+                self._raw = (raw_t, raw_u)
+                if outs:
+                    readings = self._readings_of(outs)
         else:
-            self._raw = (np.zeros(0), np.zeros((3, 0)), np.zeros((3, 0)))
+            self._raw = _NO_RAW
         self.time_s = max(stamp, self.time_s)
         self.motion = motion
         self.counters["updates"] += 1
         return readings
+
+    def _kernel_setup(self, kernels) -> tuple:
+        """(the triad's arenas for ``kernels.triad_substep`` (TF, TI, TB: mounting, readout constants
+        and state, the bias Generator's pointers), the (3, B, 3) beam-input buffer, the bias-draw
+        scratch, bias draws by numpy), made on the first kernel update (after the chain's);
+        ``bias.state`` and the warning state are rebound to views of the arenas."""
+        setup = self._kernel
+        if setup is None:
+            assert _EVENTS == kernels.S_COUNTS | kernels.S_WARN
+            cal = self.calibration
+            ele = self.config.electronics
+            bias = self.bias
+            values = {kernels.T_ROT_RE: math.cos(cal.demod_phase_rad), kernels.T_ROT_IM: -math.sin(cal.demod_phase_rad),
+                      kernels.T_SF: cal.scale_factor_m_per_rad_s, kernels.T_ZRO: cal.zero_rate_output_m,
+                      kernels.T_LIMIT: ele.range_rad_s, kernels.T_DEFL_LIMIT: ele.small_deflection_limit,
+                      kernels.T_PHI: bias.phi, kernels.T_GM_SCALE: bias.gm_scale,
+                      kernels.T_WALK_SCALE: bias.walk_scale, kernels.T_BIAS_ACTIVE: float(bias.active)}
+            tparams = np.zeros(kernels.N_TRIAD_PARAMS)
+            for index, value in values.items():
+                tparams[index] = value
+            lever = np.zeros((0, 3)) if self._no_lever_arms else self.lever_arms
+            triad_f = np.concatenate([np.ravel(self._rotations_t), np.ravel(lever), tparams, np.ravel(bias.state)])
+            bias.state = triad_f[triad_f.size - bias.state.size:].reshape(bias.state.shape)
+            bitgen = bit_generator_pointers(bias.rng).astype(np.int64)
+            triad_i = np.zeros(kernels.TI_BITGEN + 3, dtype=np.int64)
+            triad_i[kernels.TI_LEVER] = lever.shape[0]
+            triad_i[kernels.TI_BITGEN:] = bitgen
+            self._large_prev = np.array(self._large_prev, dtype=bool)
+            setup = self._kernel = ((triad_f, triad_i, self._large_prev), np.zeros((3, 3, 3)),
+                                    np.empty(6 * self.chain._max_instants), not bitgen[0])
+        return setup
+
+    def _update_kernel(self, kernels, stamp: float) -> list[GyroReading]:
+        """:meth:`update` (``stamp`` > now) through ``kernels.triad_substep``, one call per sub-step."""
+        chain = self.chain
+        fused = chain._kernel_setup(kernels)
+        (triad_f, triad_i, large_prev), inputs, bias_draws, numpy_bias_draws = (self._kernel
+                                                                               or self._kernel_setup(kernels))
+        start = chain.time_s
+        total = stamp - start
+        # (total <= loop period: one sub-step, as max(1, ceil(total / period - 1e-9)) says)
+        n_sub = 1 if total <= self._loop_period_s else max(1, math.ceil(total / self._loop_period_s - 1e-9))
+        if n_sub == 1:
+            edges = (stamp,)
+        else:                                   # the sub-step edges of SensorChain._advance_outs
+            edges = start + total * np.arange(1, n_sub + 1) / n_sub
+            edges[-1] = stamp
+            edges = edges.tolist()
+        motion = self.motion
+        readings: list[GyroReading] = []
+        segments = []
+        raw_at = 0
+        rows = chain._max_instants
+        origin, period = chain.origin_s, chain.odr_period_s
+        new = object.__new__
+        set_dict = object.__setattr__
+        for edge in edges:
+            at = self._pool_at
+            pool = self._pool
+            if at + rows > pool[0].shape[0]:
+                pool = self._new_pool(rows)
+                at = 0
+            fout, bout, extra = pool
+            if numpy_bias_draws:
+                bias = self.bias
+                if bias.active:
+                    bias.rng.standard_normal(out=bias_draws[:6 * chain._grid(edge)[5]])
+            if not fused[1]:                    # every engine step in numpy: it needs the beam inputs first
+                inputs[0], inputs[1], inputs[2] = self.beam_inputs(motion)
+            odr_index = chain.odr_index
+            bits, k, n_odr = chain._kernel_step(
+                kernels, kernels.triad_substep, fused, inputs, edge, raw_at,
+                (motion.velocity, motion.acceleration, motion.angular_velocity, motion.angular_acceleration,
+                 motion.gravity, triad_f, triad_i, large_prev, bias_draws, fout, bout, extra, at))
+            segments.append((raw_at, k))
+            raw_at += k * (1 + 2 * chain.count)       # times (K,), measured (B, K, 2)
+            if not n_odr:
+                continue
+            self._pool_at = at + n_odr
+            self.counters["readings"] += n_odr
+            if bits & _EVENTS:
+                self._kernel_events(kernels, bits, triad_i[kernels.TI_INCR:kernels.TI_INCR + 4],
+                                    extra[at:at + n_odr])
+            # each reading's fields: its own (3,) rows of the blocks (written once, by the kernel)
+            floats = list(fout[at:at + n_odr].reshape(-1, 3))
+            flags = list(bout[at:at + n_odr].reshape(-1, 3))
+            for r in range(n_odr):
+                rate, in_phase, quad, true_rate, drive_amp, sense_amp = floats[6 * r:6 * r + 6]
+                ready, saturated, large = flags[3 * r:3 * r + 3]
+                reading = new(GyroReading)          # frozen dataclass: its fields set directly
+                set_dict(reading, "__dict__", {
+                    "stamp_s": origin + (odr_index + r) * period,     # the kernel's stamp (same operations)
+                    "rate_rad_s": rate, "in_phase": in_phase, "quadrature": quad,
+                    "true_rate_rad_s": true_rate, "drive_amplitude_m": drive_amp, "sense_amplitude_m": sense_amp,
+                    "drive_ready": ready, "saturated": saturated, "large_deflection": large})
+                readings.append(reading)
+        self._raw = None                        # made from the chain's raw scratch when asked for
+        self._raw_segments = segments
+        return readings
+
+    def _new_pool(self, rows: int) -> tuple:
+        """Output blocks for the next ``_POOL`` (at least ``rows``) readings of the kernel path:
+        (R, 6, 3) float fields, (R, 3, 3) flags, (R, 5) extra (see kernels.X_*)."""
+        size = max(rows, _POOL)
+        pool = self._pool = (np.empty((size, 6, 3)), np.empty((size, 3, 3), dtype=bool), np.empty((size, 5)))
+        return pool
+
+    def _kernel_events(self, kernels, result: int, incr: np.ndarray, extra: np.ndarray) -> None:
+        """The rarer outcomes of a ``triad_substep``: counts (saturation, ADC clips, large
+        deflections, drive not ready) and large-deflection warnings."""
+        counters = self.counters
+        if result & kernels.S_COUNTS:
+            saturations, clips, large, not_ready = incr.tolist()
+            counters["saturations"] += saturations
+            counters["adc_clips"] += clips
+            counters["large_deflections"] += large
+            counters["drive_not_ready"] += not_ready
+        if result & kernels.S_WARN:
+            limit = self.config.electronics.small_deflection_limit
+            for row in extra:
+                if row[kernels.X_WARN]:
+                    warnings.warn(f"tip deflection {row[kernels.X_DEFL:kernels.X_DEFL + 3].max():.3g} L exceeds "
+                                  f"the small-deflection limit {limit} L (linear beam model)",
+                                  LargeDeflectionWarning, stacklevel=4)
 
     def _readings(self, out) -> list[GyroReading]:
         """Readings of a :class:`ChainOutput` (arrays over ODR instants)."""
@@ -283,8 +460,14 @@ class GyroTriad:
 
     def raw_tips(self) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
         """Raw measured (t [s], u2 [m], u3 [m]) samples of the last update, one tuple per axis."""
-        t, u2, u3 = self._raw
-        return [(t, u2[k], u3[k]) for k in range(3)]
+        if self._raw is None:                   # kernel path: copied out of the chain's raw scratch
+            raw = self.chain._raw_scratch
+            b = self.chain.count
+            self._raw = (np.concatenate([raw[at:at + k] for at, k in self._raw_segments]),
+                         np.concatenate([raw[at + k:at + k * (1 + 2 * b)].reshape(b, k, 2)
+                                         for at, k in self._raw_segments], axis=1))
+        t, u = self._raw
+        return [(t, u[k, :, 0], u[k, :, 1]) for k in range(3)]
 
     @property
     def drive_ready(self) -> np.ndarray:
