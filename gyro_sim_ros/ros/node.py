@@ -495,14 +495,24 @@ class GyroNode(Node):
                                         float(force[0]), float(force[1]), float(force[2]))
 
     def _count_flags(self, r) -> None:
-        if r.saturated.any():
+        if True in r.saturated.tolist():
             self._saturated += 1
             self._saturated_period += 1
             self._log.warning("saturated", "sense channel saturated")
-        if r.large_deflection.any():
+        if True in r.large_deflection.tolist():
             self._large += 1
             self._large_period += 1
             self._log.warning("large", "large beam deflection: outside the linear model")
+
+    @staticmethod
+    def _finite(r) -> bool:
+        """Every published value of reading ``r`` is finite (0 * x is 0 unless x is NaN/Inf)."""
+        total = 0.0
+        for v in (r.rate_rad_s, r.in_phase, r.quadrature, r.true_rate_rad_s,
+                  r.drive_amplitude_m, r.sense_amplitude_m):
+            a, b, c = v.tolist()
+            total += 0.0 * a + 0.0 * b + 0.0 * c
+        return total == 0.0
 
     def _publish_readings(self, readings, held_motion) -> None:
         if not readings:
@@ -513,9 +523,7 @@ class GyroNode(Node):
         for r in readings:
             self._count_flags(r)
             rate = r.rate_rad_s
-            if not np.isfinite(np.concatenate((rate, r.in_phase, r.quadrature, r.true_rate_rad_s,
-                                               r.drive_amplitude_m,
-                                               r.sense_amplitude_m))).all():
+            if not self._finite(r):
                 self._non_finite += 1
                 self._log.error("non_finite", "non-finite reading dropped")
                 continue
@@ -523,7 +531,7 @@ class GyroNode(Node):
             if ns < 0:
                 continue
             sec, nanosec = divmod(ns, 1_000_000_000)
-            if r.drive_ready.all() or self._publish_unlocked:
+            if False not in r.drive_ready.tolist() or self._publish_unlocked:
                 self.pub_imu.publish(self._imu(sec, nanosec, rate, held_motion))
                 self._published += 1
                 self._published_period += 1
