@@ -60,6 +60,7 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from diagnostic_msgs.msg import DiagnosticArray
 
 from gyro_sim_ros.errors import GyroSimError, ParameterError
+from gyro_sim_ros.physics.motion import BaseMotion
 from gyro_sim_ros.input_motion import (GravityMode, MotionEstimator, MotionLimits, Mounting,
                                        Rejection)
 from gyro_sim_ros.ros import parameters as P
@@ -130,6 +131,7 @@ class GyroNode(Node):
         self.calibration = self._load_calibration()
         self.triad = None
         self._new_triad_probe()
+        self._warm_up()
         self._build_encoders()
 
         # Time and state.
@@ -364,6 +366,16 @@ class GyroNode(Node):
             self._spare = self._api.GyroTriad(self.config, seed=self._seed,
                                               start_time_s=MODEL_T0_NS / 1e9,
                                               calibration=self.calibration)
+
+    def _warm_up(self) -> None:
+        """One update of a throw-away triad: the numba kernels are compiled (~25 s once per
+        install) or loaded from their cache (~0.5 s) before the node reports ready, not on
+        the first input."""
+        start = time.perf_counter()
+        triad = self._api.GyroTriad(self.config, seed=self._seed, start_time_s=0.0,
+                                    calibration=self.calibration)
+        triad.update(1e-3, BaseMotion())
+        self.get_logger().info(f"sensor kernels ready in {time.perf_counter() - start:.2f} s")
 
     def _new_triad_probe(self) -> None:
         """Build the spare triad at start-up; it also gives the static properties."""
