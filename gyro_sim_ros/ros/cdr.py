@@ -95,16 +95,19 @@ _BYTE_ORDERS = {b"\x00\x01": _ByteOrder("<"),     # CDR_LE
 def _byte_order(data: object, what: str) -> tuple[bytes, _ByteOrder]:
     """``data`` as bytes and its byte order, from the encapsulation header.
 
-    The decoders try ``_BYTE_ORDERS.get(data[:2])`` for ``bytes`` inline and only
-    call this for anything else: other bytes-like objects are copied, the rest
-    raise.
+    ``bytes`` with a known header take the short path (one dict lookup); other
+    bytes-like objects are copied, the rest raise.
 
     Raises
     ------
     InputError
         ``data`` is not bytes-like, shorter than the header, or not plain CDR.
     """
-    if not isinstance(data, bytes):
+    if type(data) is bytes:
+        order = _BYTE_ORDERS.get(data[:2])
+        if order is not None:
+            return data, order
+    elif not isinstance(data, bytes):
         if not isinstance(data, (bytearray, memoryview)):
             raise InputError(f"serialized {what} must be bytes, got {type(data).__name__}")
         data = bytes(data)
@@ -196,9 +199,7 @@ def decode_twist_stamped(data: bytes) -> tuple[int, RawSample]:
     InputError
         Malformed or truncated data.
     """
-    order = _BYTE_ORDERS.get(data[:2]) if type(data) is bytes else None
-    if order is None:
-        data, order = _byte_order(data, "TwistStamped")
+    data, order = _byte_order(data, "TwistStamped")
     stamp_ns, frame_id, end = _header(data, order, "TwistStamped")
     try:
         lx, ly, lz, ax, ay, az = order.twist.unpack_from(data, ((end + 3) & ~7) + 4)
@@ -227,9 +228,7 @@ def decode_twist(data: bytes, stamp_s: float, frame_id: str | None = None) -> Ra
     InputError
         Malformed or truncated data.
     """
-    order = _BYTE_ORDERS.get(data[:2]) if type(data) is bytes else None
-    if order is None:
-        data, order = _byte_order(data, "Twist")
+    data, order = _byte_order(data, "Twist")
     try:
         lx, ly, lz, ax, ay, az = order.twist.unpack_from(data, 4)
     except struct.error:
@@ -263,9 +262,7 @@ def decode_imu(data: bytes) -> tuple[int, RawSample]:
     InputError
         Malformed or truncated data.
     """
-    order = _BYTE_ORDERS.get(data[:2]) if type(data) is bytes else None
-    if order is None:
-        data, order = _byte_order(data, "Imu")
+    data, order = _byte_order(data, "Imu")
     stamp_ns, frame_id, end = _header(data, order, "Imu")
     try:
         v = order.imu.unpack_from(data, ((end + 3) & ~7) + 4)
@@ -305,9 +302,7 @@ def decode_odometry(data: bytes) -> tuple[int, RawSample]:
     InputError
         Malformed or truncated data.
     """
-    order = _BYTE_ORDERS.get(data[:2]) if type(data) is bytes else None
-    if order is None:
-        data, order = _byte_order(data, "Odometry")
+    data, order = _byte_order(data, "Odometry")
     stamp_ns, _, end = _header(data, order, "Odometry")
     child_start = ((end + 3) & ~3) + 4                 # after the 4-aligned uint32 length
     try:
