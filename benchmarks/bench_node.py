@@ -6,10 +6,22 @@ Set-up (per case, on a ROS_DOMAIN_ID of its own, localhost discovery):
 
 * source: ``scenario_publisher`` (a separate process) publishing TwistStamped at
   1 kHz on base_motion, stamped with its clock (the wall clock);
-* system under test, a separate process: ``gyro_node`` (the real GyroTriad,
-  default preset) or, as the **baseline**, this file run with ``--relay``: a
-  node that turns each TwistStamped into an Imu with the same stamp (same
-  executor, QoS and transport, no physics);
+* system under test, a separate process, one of three cases:
+
+  - ``relay_baseline``, the **baseline**: this file run with ``--relay``: a node
+    that turns each TwistStamped into an Imu with the same stamp (same executor,
+    QoS and transport as gyro_node, no physics): the I/O floor;
+  - ``relay_model``: this file run with ``--relay-model``: the same relay that,
+    per input, also advances a default GyroTriad (built, and its kernels
+    loaded by one update, before it subscribes) to the input's model time
+    (seconds since the first input stamp + 1 s; an input whose model time does
+    not increase is skipped) holding the decoded angular velocity (a
+    BaseMotion with nothing else), and publishes the first returned reading's
+    rate instead of the input's (nothing if no reading): the I/O floor plus the
+    model step, with no estimator, diagnostics or auxiliary outputs, i.e. the
+    lower bound for any node built on this model on this machine;
+  - ``gyro_node`` (the real node, default preset);
+
 * this process subscribes to base_motion and imu/data_raw and measures, over
   ``--seconds`` after a warm-up:
 
@@ -21,11 +33,16 @@ Set-up (per case, on a ROS_DOMAIN_ID of its own, localhost discovery):
     transport (+ up to one ODR period when the input and ODR grids are not
     aligned; with 1 kHz inputs from one start they are); input latency = the
     same for base_motion (source stamp -> arrival here: the source's timer
-    lateness + one hop), the part of the latency that is not the node's;
+    lateness + one hop), the part of the latency that is not the node's (the
+    relays stamp an output with its input's stamp);
   - CPU share of the system-under-test process: utime + stime from
     /proc/<pid>/stat over the window, as a fraction of one core;
   - dropped outputs: missing ODR instants in the received output stamp
     sequence (plus, for the node, the model time it skipped when behind).
+
+Printed: one JSON line per case, then the ratios of gyro_node and of
+relay_model to the relay baseline (``--json``: "results" holds the three cases,
+"ratio" gyro_node / relay, "ratio_relay_model" relay_model / relay).
 
 Targets (issue 5): 1 kHz sustained, p99 latency <= 2 ms, <= 25 % of one core.
 """
@@ -46,10 +63,14 @@ REPO = Path(__file__).resolve().parents[1]
 VENV_BIN = REPO / ".venv" / "bin"
 
 
-def relay_main() -> int:
+def relay_main(model: bool = False) -> int:
     """The baseline node: the same I/O path as gyro_node (raw subscription, CDR decode
     to a RawSample, CDR-encoded Imu published as bytes, same executor and QoS), no
-    physics: the output rate is the input's angular velocity with its stamp."""
+    physics: the output rate is the input's angular velocity with its stamp.
+
+    With ``model`` (``--relay-model``) the output rate is instead the first reading of
+    a default GyroTriad advanced, per input, to the input's model time with the input's
+    angular velocity (see the module docstring); no output when there is no reading."""
     import rclpy
     from geometry_msgs.msg import TwistStamped
     from rclpy.qos import QoSProfile, qos_profile_sensor_data
@@ -59,13 +80,18 @@ def relay_main() -> int:
     from gyro_sim_ros.ros.node import StopFlag, make_executor, spin
     rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     stop = StopFlag()
-    node = rclpy.create_node("relay")
+    node = rclpy.create_node("relay_model" if model else "relay")
     pub = node.create_publisher(Imu, "imu/data_raw", QoSProfile(depth=50))
     encoder = ImuEncoder("imu_link", [0.0] * 9, None)
+    advance = model_stepper() if model else None
 
     def cb(data: bytes) -> None:
         ns, raw = decode_twist_stamped(data)
         w = raw.angular_velocity
+        if advance is not None:
+            w = advance(ns, w)
+            if w is None:
+                return
         sec, nanosec = divmod(ns, 1_000_000_000)
         pub.publish(encoder.encode(sec, nanosec, float(w[0]), float(w[1]), float(w[2])))
     node.create_subscription(TwistStamped, "base_motion", cb, qos_profile_sensor_data,
@@ -78,6 +104,43 @@ def relay_main() -> int:
         node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+MODEL_T0_NS = 1_000_000_000       # model time of the first input, as in gyro_node
+
+
+def model_stepper():
+    """``advance(stamp_ns, angular_velocity) -> rate of the first reading, or None`` over a
+    default GyroTriad (its ``update_rows``, gyro_node's path), built and warmed (kernels
+    loaded, kernel setup made) here.
+
+    The triad is powered on 1 ms before model time 1 s and updated once to 1 s, so the
+    first input (model time 1 s) does not advance it and each later one steps it by the
+    input period."""
+    import math
+
+    from gyro_sim_ros.physics.motion import BaseMotion
+    from gyro_sim_ros.sensor.config import SensorConfig
+    from gyro_sim_ros.sensor.triad import GyroTriad
+    t0 = MODEL_T0_NS / 1e9
+    triad = GyroTriad(SensorConfig(), seed=0, start_time_s=t0 - 1e-3)
+    triad.update(t0, BaseMotion())
+    update, from_finite, isfinite = triad.update_rows, BaseMotion.from_finite, math.isfinite
+    zero = (0.0, 0.0, 0.0)
+    origin_ns = None
+    last_t = t0
+
+    def advance(ns: int, w: tuple):
+        nonlocal origin_ns, last_t
+        if origin_ns is None:
+            origin_ns = ns - MODEL_T0_NS
+        t = (ns - origin_ns) / 1e9
+        if t <= last_t or not (isfinite(w[0]) and isfinite(w[1]) and isfinite(w[2])):
+            return None
+        last_t = t
+        _, floats, _ = update(t, from_finite(zero, zero, w, zero, zero))
+        return floats[0][0] if floats else None
+    return advance
 
 
 _STAMP = struct.Struct("<iI")     # header.stamp right after the 4-byte CDR header (LE)
@@ -228,13 +291,14 @@ def run_case(name: str, sut_cmd: list[str], domain: int, seconds: float, warmup:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--relay", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--relay-model", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--seconds", type=float, default=10.0)
     ap.add_argument("--warmup", type=float, default=2.0)
     ap.add_argument("--json", default="", help="also write the results here")
     ap.add_argument("--node-param", action="append", default=[], metavar="NAME:=VALUE")
     args = ap.parse_args(argv)
-    if args.relay:
-        return relay_main()
+    if args.relay or args.relay_model:
+        return relay_main(model=args.relay_model)
     base = 1 + (os.getpid() * 7) % 90
     cache = os.path.join(tempfile.gettempdir(), "gyro_bench_calibration.pkl")
     node_cmd = [str(VENV_BIN / "gyro_node"), "--ros-args", "-p", f"calibration_cache:={cache}"]
@@ -242,18 +306,25 @@ def main(argv=None) -> int:
         node_cmd += ["-p", p]
     relay_cmd = [sys.executable, str(Path(__file__).resolve()), "--relay"]
     results = [run_case("relay_baseline", relay_cmd, base, args.seconds, args.warmup),
-               run_case("gyro_node", node_cmd, base + 1, args.seconds, args.warmup)]
+               run_case("relay_model", relay_cmd[:-1] + ["--relay-model"], base + 1,
+                        args.seconds, args.warmup),
+               run_case("gyro_node", node_cmd, base + 2, args.seconds, args.warmup)]
     for r in results:
         print(json.dumps(r))
-    b, n = results
-    ratio = {k: (round(n[k] / b[k], 2) if b.get(k) else None)
-             for k in ("output_rate_hz", "latency_ms_p50", "latency_ms_p99", "cpu_share_one_core")}
+    b, m, n = results
+
+    def ratio_to_baseline(r: dict) -> dict:
+        return {k: (round(r[k] / b[k], 2) if b.get(k) and r.get(k) is not None else None)
+                for k in ("output_rate_hz", "latency_ms_p50", "latency_ms_p99", "cpu_share_one_core")}
+    ratio, ratio_model = ratio_to_baseline(n), ratio_to_baseline(m)
+    print("relay_model / relay baseline:", json.dumps(ratio_model))
     print("gyro_node / relay baseline:", json.dumps(ratio))
     ok = (n["output_rate_hz"] >= 990 and (n["latency_ms_p99"] or 1e9) <= 2.0
           and n["cpu_share_one_core"] <= 0.25)
     print("targets (1 kHz, p99 <= 2 ms, <= 25 % core):", "met" if ok else "NOT met")
     if args.json:
-        Path(args.json).write_text(json.dumps({"results": results, "ratio": ratio}, indent=2))
+        Path(args.json).write_text(json.dumps({"results": results, "ratio": ratio,
+                                                "ratio_relay_model": ratio_model}, indent=2))
     return 0
 
 

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gyro_sim_ros.sensor.triad import GyroReading
+from gyro_sim_ros.sensor.triad import GyroTriad as _RealTriad
 
 
 @dataclass(frozen=True)
@@ -98,6 +99,9 @@ class GyroTriad:
         self.counters["updates"] += 1
         self.counters["readings"] += len(readings)
         return readings
+
+    def update_rows(self, stamp_s, motion):
+        return _RealTriad._rows_of_readings(self.update(stamp_s, motion))
 
     def raw_tips(self):
         return self._tips

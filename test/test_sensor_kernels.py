@@ -269,3 +269,32 @@ def test_chain_kernel_with_the_numpy_engine_matches_numpy(fast):
     closed = fast and bool(engine_kernels())      # (GYRO_SIM_NO_NUMBA=1: the engine in numpy anyway)
     assert chains[1]._fused[1] is closed and chains[1]._numpy_draws is not closed
     assert chains[0].rng.bit_generator.state == chains[1].rng.bit_generator.state
+
+
+@pytest.mark.parametrize("use_numba", [True, False])
+def test_update_rows_are_update_as_lists(use_numba):
+    """update_rows (the node's path) gives the values of update bit for bit, as Python floats and
+    bools, with the same state afterwards: one twin stepped by each, stamps with several
+    sub-steps and ODR instants per update, repeated stamps and updates with no reading."""
+    config = SensorConfig.preset("table3")
+    calibration = calibrate(config, rates_rad_s=[0.0, 1.0, -1.0], settle_s=0.1)
+    twins = []
+    for _ in range(2):
+        triad = GyroTriad(config, seed=5, start_time_s=0.5, calibration=calibration)
+        triad.chain.use_numba = use_numba
+        twins.append(triad)
+    stamps = 0.5 + np.cumsum(np.tile([1e-3, 2.7e-3, 0.0, 0.31e-3, 4e-3], 40))
+    n_readings = 0
+    for i, stamp in enumerate(stamps.tolist()):
+        readings = twins[0].update(stamp, _motion(i))
+        times, floats, flags = twins[1].update_rows(stamp, _motion(i))
+        assert times == [r.stamp_s for r in readings] and all(type(t) is float for t in times)
+        assert len(floats) == len(flags) == len(readings)
+        for r, fields, bits in zip(readings, floats, flags):
+            assert fields == [getattr(r, name).tolist() for name in FIELDS]   # FIELDS: update_rows' order
+            assert all(type(v) is float for row in fields for v in row)
+            assert bits == [getattr(r, name).tolist() for name in FLAGS]
+            assert all(type(v) is bool for row in bits for v in row)
+        n_readings += len(readings)
+    assert n_readings > 300
+    _assert_same_state(twins)

@@ -470,11 +470,12 @@ class GyroNode(Node):
             self.triad = self._make_triad(model_t)
             self._next_disp_t = -math.inf
         held_motion = self._held_motion
-        readings = self.triad.update(model_t, motion)
+        stamps, floats, flags = self.triad.update_rows(model_t, motion)
         self._held_motion = motion
         self._last_accepted_ns = ns
         self._last_model_t = model_t
-        self._publish_readings(readings, held_motion)
+        if stamps:
+            self._publish_readings(stamps, floats, flags, held_motion)
         self._publish_raw(model_t)
 
     # ------------------------------------------------------------------ #
@@ -506,56 +507,53 @@ class GyroNode(Node):
         return self._imu_encoder.encode(sec, nanosec, wx, wy, wz,
                                         float(force[0]), float(force[1]), float(force[2]))
 
-    def _count_flags(self, r) -> None:
-        if True in r.saturated.tolist():
+    def _count_flags(self, saturated: list, large: list) -> None:
+        if True in saturated:
             self._saturated += 1
             self._saturated_period += 1
             self._log.warning("saturated", "sense channel saturated")
-        if True in r.large_deflection.tolist():
+        if True in large:
             self._large += 1
             self._large_period += 1
             self._log.warning("large", "large beam deflection: outside the linear model")
 
     @staticmethod
-    def _finite(r) -> bool:
-        """Every published value of reading ``r`` is finite (0 * x is 0 unless x is NaN/Inf)."""
+    def _finite(fields: list) -> bool:
+        """Every value of a reading's float rows (GyroTriad.update_rows) is finite (0 * x is 0
+        unless x is NaN/Inf)."""
         total = 0.0
-        for v in (r.rate_rad_s, r.in_phase, r.quadrature, r.true_rate_rad_s,
-                  r.drive_amplitude_m, r.sense_amplitude_m):
-            a, b, c = v.tolist()
+        for a, b, c in fields:
             total += 0.0 * a + 0.0 * b + 0.0 * c
         return total == 0.0
 
-    def _publish_readings(self, readings, held_motion) -> None:
-        if not readings:
-            return
-        last = readings[-1]
-        self._last_drive_ready = [bool(x) for x in np.asarray(last.drive_ready).reshape(3)]
-        self._last_drive_amp = [float(x) for x in np.asarray(last.drive_amplitude_m).reshape(3)]
-        for r in readings:
-            self._count_flags(r)
-            rate = r.rate_rad_s
-            if not self._finite(r):
+    def _publish_readings(self, stamps: list, floats: list, flags: list, held_motion) -> None:
+        """Publish the readings of one update (the lists of GyroTriad.update_rows)."""
+        self._last_drive_ready = flags[-1][0]
+        self._last_drive_amp = floats[-1][4]
+        for stamp_s, fields, (ready, saturated, large) in zip(stamps, floats, flags):
+            self._count_flags(saturated, large)
+            if not self._finite(fields):
                 self._non_finite += 1
                 self._log.error("non_finite", "non-finite reading dropped")
                 continue
-            ns = self._stamp_ns(float(r.stamp_s))
+            ns = self._stamp_ns(stamp_s)
             if ns < 0:
                 continue
             sec, nanosec = divmod(ns, 1_000_000_000)
-            if False not in r.drive_ready.tolist() or self._publish_unlocked:
-                self.pub_imu.publish(self._imu(sec, nanosec, rate, held_motion))
+            if False not in ready or self._publish_unlocked:
+                self.pub_imu.publish(self._imu(sec, nanosec, fields[0], held_motion))
                 self._published += 1
                 self._published_period += 1
             else:
                 self._unlocked_dropped += 1
             if self._aux_period_ns is not None and ns >= self._next_aux_ns:
                 self._next_aux_ns = ns + self._aux_period_ns - self._odr_half_ns
-                self.pub_in_phase.publish(self._vector3(sec, nanosec, r.in_phase))
-                self.pub_quadrature.publish(self._vector3(sec, nanosec, r.quadrature))
-                self.pub_true.publish(self._vector3(sec, nanosec, r.true_rate_rad_s))
-                self.pub_drive_amp.publish(self._vector3(sec, nanosec, r.drive_amplitude_m))
-                self.pub_sense_amp.publish(self._vector3(sec, nanosec, r.sense_amplitude_m))
+                _, in_phase, quadrature, true_rate, drive_amp, sense_amp = fields
+                self.pub_in_phase.publish(self._vector3(sec, nanosec, in_phase))
+                self.pub_quadrature.publish(self._vector3(sec, nanosec, quadrature))
+                self.pub_true.publish(self._vector3(sec, nanosec, true_rate))
+                self.pub_drive_amp.publish(self._vector3(sec, nanosec, drive_amp))
+                self.pub_sense_amp.publish(self._vector3(sec, nanosec, sense_amp))
 
     def _raw_tips(self):
         """Per axis (t, u2, u3) float arrays of the last update's raw samples."""

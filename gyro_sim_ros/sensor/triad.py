@@ -255,31 +255,55 @@ class GyroTriad:
 
     def update(self, stamp_s: float, motion: BaseMotion) -> list[GyroReading]:
         """Hold the previous motion up to ``stamp_s``, then hold ``motion``; readings crossed."""
+        return self._advance(stamp_s, motion, self._readings_of_segments)
+
+    def update_rows(self, stamp_s: float, motion: BaseMotion) -> tuple[list, list, list]:
+        """:meth:`update` as plain Python values (no arrays or :class:`GyroReading` per reading):
+        the per-input path of the ROS node.
+
+        Returns
+        -------
+        stamps : list of float
+            The readings' ``stamp_s``.
+        floats : list
+            Per reading ``[rate_rad_s, in_phase, quadrature, true_rate_rad_s, drive_amplitude_m,
+            sense_amplitude_m]``, each a list of 3 floats (the GyroReading fields, same values).
+        flags : list
+            Per reading ``[drive_ready, saturated, large_deflection]``, each a list of 3 bools.
+        """
+        return self._advance(stamp_s, motion, self._rows_of_segments)
+
+    def _advance(self, stamp_s: float, motion: BaseMotion, materialise):
+        """:meth:`update`'s stepping; the readings as ``materialise(segments)`` makes them from the
+        kernel path's output blocks (the numpy path's readings go through ``_rows_of_readings``
+        when ``materialise`` is not the GyroReading one)."""
         if not isinstance(motion, BaseMotion):
             raise InputError("motion must be a BaseMotion")
         stamp = float(stamp_s)
         if not math.isfinite(stamp) or stamp < self.time_s - 1e-12:
             raise InputError(f"stamp {stamp!r} is before the triad time {self.time_s!r}")
-        readings: list[GyroReading] = []
+        result = None
         if stamp > self.time_s:
             chain = self.chain
             kernels = chain._kernels
             if kernels is None:
                 kernels = chain._kernels = _chain_kernels(chain.use_numba)
             if kernels:
-                readings = self._update_kernel(kernels, stamp)
+                result = materialise(self._kernel_segments(kernels, stamp))
             else:
                 w, dw, f = self.beam_inputs(self.motion)
                 outs, raw_t, raw_u = chain._advance_outs(stamp, w, dw, f)
                 self._raw = (raw_t, raw_u)
                 if outs:
                     readings = self._readings_of(outs)
+                    result = readings if materialise == self._readings_of_segments else \
+                        self._rows_of_readings(readings)
         else:
             self._raw = _NO_RAW
         self.time_s = max(stamp, self.time_s)
         self.motion = motion
         self.counters["updates"] += 1
-        return readings
+        return materialise(()) if result is None else result
 
     def _kernel_setup(self, kernels) -> tuple:
         """(the triad's arenas for ``kernels.triad_substep`` (TF, TI, TB: mounting, readout constants
@@ -312,8 +336,10 @@ class GyroTriad:
                                     np.empty(6 * self.chain._max_instants), not bitgen[0])
         return setup
 
-    def _update_kernel(self, kernels, stamp: float) -> list[GyroReading]:
-        """:meth:`update` (``stamp`` > now) through ``kernels.triad_substep``, one call per sub-step."""
+    def _kernel_segments(self, kernels, stamp: float) -> list[tuple]:
+        """:meth:`update`'s stepping (``stamp`` > now) through ``kernels.triad_substep``, one call
+        per sub-step: per sub-step with readings, (first ODR index, its output blocks (see
+        :meth:`_new_pool`), first row, number of readings)."""
         chain = self.chain
         fused = chain._kernel_setup(kernels)
         (triad_f, triad_i, large_prev), inputs, bias_draws, numpy_bias_draws = (self._kernel
@@ -329,13 +355,10 @@ class GyroTriad:
             edges[-1] = stamp
             edges = edges.tolist()
         motion = self.motion
-        readings: list[GyroReading] = []
+        out = []
         segments = []
         raw_at = 0
         rows = chain._max_instants
-        origin, period = chain.origin_s, chain.odr_period_s
-        new = object.__new__
-        set_dict = object.__setattr__
         for edge in edges:
             at = self._pool_at
             pool = self._pool
@@ -363,7 +386,19 @@ class GyroTriad:
             if bits & _EVENTS:
                 self._kernel_events(kernels, bits, triad_i[kernels.TI_INCR:kernels.TI_INCR + 4],
                                     extra[at:at + n_odr])
-            # each reading's fields: its own (3,) rows of the blocks (written once, by the kernel)
+            out.append((odr_index, pool, at, n_odr))
+        self._raw = None                        # made from the chain's raw scratch when asked for
+        self._raw_segments = segments
+        return out
+
+    def _readings_of_segments(self, segments) -> list[GyroReading]:
+        """GyroReadings of :meth:`_kernel_segments`' blocks: each field its own (3,) row of the
+        blocks (written once, by the kernel)."""
+        readings: list[GyroReading] = []
+        origin, period = self.chain.origin_s, self.chain.odr_period_s
+        new = object.__new__
+        set_dict = object.__setattr__
+        for odr_index, (fout, bout, _), at, n_odr in segments:
             floats = list(fout[at:at + n_odr].reshape(-1, 3))
             flags = list(bout[at:at + n_odr].reshape(-1, 3))
             for r in range(n_odr):
@@ -376,9 +411,34 @@ class GyroTriad:
                     "true_rate_rad_s": true_rate, "drive_amplitude_m": drive_amp, "sense_amplitude_m": sense_amp,
                     "drive_ready": ready, "saturated": saturated, "large_deflection": large})
                 readings.append(reading)
-        self._raw = None                        # made from the chain's raw scratch when asked for
-        self._raw_segments = segments
         return readings
+
+    def _rows_of_segments(self, segments) -> tuple[list, list, list]:
+        """:meth:`update_rows`' lists of :meth:`_kernel_segments`' blocks."""
+        if len(segments) == 1:                 # the usual case: one sub-step
+            ((odr_index, (fout, bout, _), at, n_odr),) = segments
+            chain = self.chain
+            return ([chain.origin_s + (odr_index + r) * chain.odr_period_s for r in range(n_odr)],
+                    fout[at:at + n_odr].tolist(), bout[at:at + n_odr].tolist())
+        stamps: list = []
+        floats: list = []
+        flags: list = []
+        for segment in segments:
+            s, f, b = self._rows_of_segments((segment,))
+            stamps += s
+            floats += f
+            flags += b
+        return stamps, floats, flags
+
+    @staticmethod
+    def _rows_of_readings(readings: list[GyroReading]) -> tuple[list, list, list]:
+        """:meth:`update_rows`' lists of GyroReadings (the numpy path)."""
+        return ([r.stamp_s for r in readings],
+                [[np.asarray(v, dtype=float).tolist() for v in (
+                    r.rate_rad_s, r.in_phase, r.quadrature, r.true_rate_rad_s, r.drive_amplitude_m,
+                    r.sense_amplitude_m)] for r in readings],
+                [[np.asarray(v, dtype=bool).tolist() for v in (r.drive_ready, r.saturated, r.large_deflection)]
+                 for r in readings])
 
     def _new_pool(self, rows: int) -> tuple:
         """Output blocks for the next ``_POOL`` (at least ``rows``) readings of the kernel path:
