@@ -40,6 +40,11 @@ Set-up (per case, on a ROS_DOMAIN_ID of its own, localhost discovery):
   - dropped outputs: missing ODR instants in the received output stamp
     sequence (plus, for the node, the model time it skipped when behind).
 
+``--repeat N`` runs the three cases N times, interleaved (so the VM's calm and
+noisy spells hit all three alike), and reports each number's median over the
+rounds (the rounds' own lines are printed as they end, and kept in the JSON
+under "rounds").
+
 Printed: one JSON line per case, then the ratios of gyro_node and of
 relay_model to the relay baseline (``--json``: "results" holds the three cases,
 "ratio" gyro_node / relay, "ratio_relay_model" relay_model / relay).
@@ -288,15 +293,31 @@ def run_case(name: str, sut_cmd: list[str], domain: int, seconds: float, warmup:
     return result
 
 
+def median_case(runs: tuple[dict, ...]) -> dict:
+    """One case's figures over several rounds: the median of each number, the window summed."""
+    import statistics
+    out = {"case": runs[0]["case"], "rounds": len(runs)}
+    for key in runs[0]:
+        values = [r.get(key) for r in runs]
+        if key == "case" or not all(isinstance(v, (int, float)) for v in values):
+            continue
+        out[key] = round(sum(values), 2) if key == "window_s" else round(statistics.median(values), 3)
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--relay", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--relay-model", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--seconds", type=float, default=10.0)
     ap.add_argument("--warmup", type=float, default=2.0)
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="rounds of the three cases (interleaved); > 1: figures are the medians")
     ap.add_argument("--json", default="", help="also write the results here")
     ap.add_argument("--node-param", action="append", default=[], metavar="NAME:=VALUE")
     args = ap.parse_args(argv)
+    if args.repeat < 1:
+        ap.error("--repeat must be >= 1")
     if args.relay or args.relay_model:
         return relay_main(model=args.relay_model)
     base = 1 + (os.getpid() * 7) % 90
@@ -305,12 +326,19 @@ def main(argv=None) -> int:
     for p in args.node_param:
         node_cmd += ["-p", p]
     relay_cmd = [sys.executable, str(Path(__file__).resolve()), "--relay"]
-    results = [run_case("relay_baseline", relay_cmd, base, args.seconds, args.warmup),
-               run_case("relay_model", relay_cmd[:-1] + ["--relay-model"], base + 1,
-                        args.seconds, args.warmup),
-               run_case("gyro_node", node_cmd, base + 2, args.seconds, args.warmup)]
-    for r in results:
-        print(json.dumps(r))
+    cases = (("relay_baseline", relay_cmd), ("relay_model", relay_cmd[:-1] + ["--relay-model"]),
+             ("gyro_node", node_cmd))
+    rounds = []
+    for k in range(args.repeat):                 # the cases interleaved, so VM drift hits all alike
+        rounds.append([run_case(name, cmd, (base + 3 * k + i) % 100 + 1, args.seconds, args.warmup)
+                       for i, (name, cmd) in enumerate(cases)])
+        for r in rounds[-1]:
+            print(json.dumps(r), flush=True)
+    results = rounds[0] if args.repeat == 1 else [median_case(case) for case in zip(*rounds)]
+    if args.repeat > 1:
+        print(f"medians over {args.repeat} rounds:")
+        for r in results:
+            print(json.dumps(r))
     b, m, n = results
 
     def ratio_to_baseline(r: dict) -> dict:
@@ -324,7 +352,8 @@ def main(argv=None) -> int:
     print("targets (1 kHz, p99 <= 2 ms, <= 25 % core):", "met" if ok else "NOT met")
     if args.json:
         Path(args.json).write_text(json.dumps({"results": results, "ratio": ratio,
-                                                "ratio_relay_model": ratio_model}, indent=2))
+                                                "ratio_relay_model": ratio_model, "rounds": rounds},
+                                               indent=2))
     return 0
 
 
