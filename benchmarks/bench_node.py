@@ -16,10 +16,11 @@ Set-up (per case, on a ROS_DOMAIN_ID of its own, localhost discovery):
     loaded by one update, before it subscribes) to the input's model time
     (seconds since the first input stamp + 1 s; an input whose model time does
     not increase is skipped) holding the decoded angular velocity (a
-    BaseMotion with nothing else), and publishes the first returned reading's
-    rate instead of the input's (nothing if no reading): the I/O floor plus the
-    model step, with no estimator, diagnostics or auxiliary outputs, i.e. the
-    lower bound for any node built on this model on this machine;
+    BaseMotion with nothing else), and publishes the readings' rates (stamped
+    at their ODR instants, as gyro_node does) instead of the input's: the I/O
+    floor plus the model step, with no estimator, diagnostics or auxiliary
+    outputs, i.e. the lower bound for any node built on this model on this
+    machine;
   - ``gyro_node`` (the real node, default preset);
 
 * this process subscribes to base_motion and imu/data_raw and measures, over
@@ -73,9 +74,10 @@ def relay_main(model: bool = False) -> int:
     to a RawSample, CDR-encoded Imu published as bytes, same executor and QoS), no
     physics: the output rate is the input's angular velocity with its stamp.
 
-    With ``model`` (``--relay-model``) the output rate is instead the first reading of
-    a default GyroTriad advanced, per input, to the input's model time with the input's
-    angular velocity (see the module docstring); no output when there is no reading."""
+    With ``model`` (``--relay-model``) the outputs are instead the readings (rate, stamped
+    at their ODR instants as gyro_node stamps them) of a default GyroTriad advanced, per
+    input, to the input's model time with the input's angular velocity (see the module
+    docstring)."""
     import rclpy
     from geometry_msgs.msg import TwistStamped
     from rclpy.qos import QoSProfile, qos_profile_sensor_data
@@ -93,12 +95,10 @@ def relay_main(model: bool = False) -> int:
     def cb(data: bytes) -> None:
         ns, raw = decode_twist_stamped(data)
         w = raw.angular_velocity
-        if advance is not None:
-            w = advance(ns, w)
-            if w is None:
-                return
-        sec, nanosec = divmod(ns, 1_000_000_000)
-        pub.publish(encoder.encode(sec, nanosec, float(w[0]), float(w[1]), float(w[2])))
+        for out_ns, rate in ([(ns, w)] if advance is None else advance(ns, w)):
+            sec, nanosec = divmod(out_ns, 1_000_000_000)
+            pub.publish(encoder.encode(sec, nanosec, float(rate[0]), float(rate[1]),
+                                       float(rate[2])))
     node.create_subscription(TwistStamped, "base_motion", cb, qos_profile_sensor_data,
                              raw=True)
     ex = make_executor()
@@ -115,7 +115,7 @@ MODEL_T0_NS = 1_000_000_000       # model time of the first input, as in gyro_no
 
 
 def model_stepper():
-    """``advance(stamp_ns, angular_velocity) -> rate of the first reading, or None`` over a
+    """``advance(stamp_ns, angular_velocity) -> [(reading stamp ns, rate)]`` over a
     default GyroTriad (its ``update_rows``, gyro_node's path), built and warmed (kernels
     loaded, kernel setup made) here.
 
@@ -141,10 +141,10 @@ def model_stepper():
             origin_ns = ns - MODEL_T0_NS
         t = (ns - origin_ns) / 1e9
         if t <= last_t or not (isfinite(w[0]) and isfinite(w[1]) and isfinite(w[2])):
-            return None
+            return []
         last_t = t
-        _, floats, _ = update(t, from_finite(zero, zero, w, zero, zero))
-        return floats[0][0] if floats else None
+        stamps, floats, _ = update(t, from_finite(zero, zero, w, zero, zero))
+        return [(origin_ns + round(stamp * 1e9), fields[0]) for stamp, fields in zip(stamps, floats)]
     return advance
 
 
@@ -294,14 +294,20 @@ def run_case(name: str, sut_cmd: list[str], domain: int, seconds: float, warmup:
 
 
 def median_case(runs: tuple[dict, ...]) -> dict:
-    """One case's figures over several rounds: the median of each number, the window summed."""
+    """One case's figures over several rounds: the median of each number over the rounds that
+    have it (None if none has), the window summed."""
     import statistics
     out = {"case": runs[0]["case"], "rounds": len(runs)}
     for key in runs[0]:
-        values = [r.get(key) for r in runs]
-        if key == "case" or not all(isinstance(v, (int, float)) for v in values):
+        if key == "case":
             continue
-        out[key] = round(sum(values), 2) if key == "window_s" else round(statistics.median(values), 3)
+        values = [r[key] for r in runs if isinstance(r.get(key), (int, float))]
+        if not values:
+            out[key] = None
+        elif key == "window_s":
+            out[key] = round(sum(values), 2)
+        else:
+            out[key] = round(statistics.median(values), 3)
     return out
 
 
@@ -347,8 +353,8 @@ def main(argv=None) -> int:
     ratio, ratio_model = ratio_to_baseline(n), ratio_to_baseline(m)
     print("relay_model / relay baseline:", json.dumps(ratio_model))
     print("gyro_node / relay baseline:", json.dumps(ratio))
-    ok = (n["output_rate_hz"] >= 990 and (n["latency_ms_p99"] or 1e9) <= 2.0
-          and n["cpu_share_one_core"] <= 0.25)
+    ok = ((n.get("output_rate_hz") or 0.0) >= 990 and (n.get("latency_ms_p99") or 1e9) <= 2.0
+          and (n.get("cpu_share_one_core") or 1e9) <= 0.25)
     print("targets (1 kHz, p99 <= 2 ms, <= 25 % core):", "met" if ok else "NOT met")
     if args.json:
         Path(args.json).write_text(json.dumps({"results": results, "ratio": ratio,

@@ -20,7 +20,7 @@ each in five modes, the timed call being preceded by:
 - ``busy``: a busy-wait of 0.8 ms on ``time.perf_counter`` (same idle time, no
   sleep: the CPU stays in this process);
 - ``flush``: writing a 4 MB numpy buffer, one write per 64-byte line, no sleep
-  (evicts the data caches without giving the CPU away);
+  (evicts L1/L2 and up to 4 MB of L3 without giving the CPU away);
 - ``second``: a sleep and one untimed call: the second call after a wake-up.
 
 The modes are interleaved in rounds (``--chunk`` calls of one subject and mode at a

@@ -212,6 +212,24 @@ def test_triad_kernel_warns_and_counts_like_numpy():
     assert counters["large_deflections"] and counters["adc_clips"] and counters["saturations"]
 
 
+@pytest.mark.parametrize("method", ["update", "update_rows"])
+def test_large_deflection_warning_points_at_the_caller(method):
+    """LargeDeflectionWarning is reported at the line that called update / update_rows, on both
+    paths."""
+    config = SensorConfig(drive=DriveConfig(amplitude_setpoint_m=24e-6),
+                          electronics=ElectronicsConfig(drive_adc_full_scale_m=50e-6, sense_adc_full_scale_m=3e-9),
+                          noise=NoiseConfig.none())
+    motion = BaseMotion(angular_velocity=(30.0, -0.5, 0.2))
+    for triad in _triad_pair(config):
+        step = getattr(triad, method)
+        with warnings.catch_warnings(record=True) as record:
+            warnings.simplefilter("always")
+            for i in range(250):
+                step(0.5 + (i + 1) * 1e-3, motion)
+        files = {w.filename for w in record if issubclass(w.category, LargeDeflectionWarning)}
+        assert files == {__file__}
+
+
 def test_triad_kernel_readings_own_their_fields():
     """The fields of kernel-path readings are distinct arrays: writing one changes no other."""
     triad = GyroTriad(SensorConfig.preset("table3"), seed=1)

@@ -255,7 +255,7 @@ class GyroTriad:
 
     def update(self, stamp_s: float, motion: BaseMotion) -> list[GyroReading]:
         """Hold the previous motion up to ``stamp_s``, then hold ``motion``; readings crossed."""
-        return self._advance(stamp_s, motion, self._readings_of_segments)
+        return self._advance(stamp_s, motion, rows=False)
 
     def update_rows(self, stamp_s: float, motion: BaseMotion) -> tuple[list, list, list]:
         """:meth:`update` as plain Python values (no arrays or :class:`GyroReading` per reading):
@@ -271,12 +271,12 @@ class GyroTriad:
         flags : list
             Per reading ``[drive_ready, saturated, large_deflection]``, each a list of 3 bools.
         """
-        return self._advance(stamp_s, motion, self._rows_of_segments)
+        return self._advance(stamp_s, motion, rows=True)
 
-    def _advance(self, stamp_s: float, motion: BaseMotion, materialise):
-        """:meth:`update`'s stepping; the readings as ``materialise(segments)`` makes them from the
-        kernel path's output blocks (the numpy path's readings go through ``_rows_of_readings``
-        when ``materialise`` is not the GyroReading one)."""
+    def _advance(self, stamp_s: float, motion: BaseMotion, rows: bool):
+        """:meth:`update`'s stepping; the readings as GyroReadings, or (``rows``) as the lists of
+        :meth:`update_rows`."""
+        materialise = self._rows_of_segments if rows else self._readings_of_segments
         if not isinstance(motion, BaseMotion):
             raise InputError("motion must be a BaseMotion")
         stamp = float(stamp_s)
@@ -296,8 +296,7 @@ class GyroTriad:
                 self._raw = (raw_t, raw_u)
                 if outs:
                     readings = self._readings_of(outs)
-                    result = readings if materialise == self._readings_of_segments else \
-                        self._rows_of_readings(readings)
+                    result = self._rows_of_readings(readings) if rows else readings
         else:
             self._raw = _NO_RAW
         self.time_s = max(stamp, self.time_s)
@@ -463,7 +462,7 @@ class GyroTriad:
                 if row[kernels.X_WARN]:
                     warnings.warn(f"tip deflection {row[kernels.X_DEFL:kernels.X_DEFL + 3].max():.3g} L exceeds "
                                   f"the small-deflection limit {limit} L (linear beam model)",
-                                  LargeDeflectionWarning, stacklevel=4)
+                                  LargeDeflectionWarning, stacklevel=5)
 
     def _readings(self, out) -> list[GyroReading]:
         """Readings of a :class:`ChainOutput` (arrays over ODR instants)."""
@@ -502,7 +501,7 @@ class GyroTriad:
             if any(large_list) and any(a and not p for a, p in zip(large_list, self._large_prev.tolist())):
                 warnings.warn(f"tip deflection {max_defl.max():.3g} L exceeds the "
                               f"small-deflection limit {defl_limit} L (linear beam model)",
-                              LargeDeflectionWarning, stacklevel=3)
+                              LargeDeflectionWarning, stacklevel=4)
             self._large_prev = large
             counters["readings"] += 1
             counters["saturations"] += sum(sat_list)
