@@ -1,4 +1,5 @@
-"""``gyro-sim``: the command line of the physics core (frequencies, modes, simulation, figures)."""
+"""``gyro-sim``: the command line of the physics core (frequencies, modes, simulation, figures),
+the sensor characterisation, the motion scenarios and bag replay."""
 
 from __future__ import annotations
 
@@ -75,6 +76,14 @@ def _finite_float(text: str) -> float:
 
 def _positive_int(text: str) -> int:
     return _number(text, int, lambda v: v >= 1, ">= 1")
+
+
+def _positive_float(text: str) -> float:
+    return _number(text, float, lambda v: np.isfinite(v) and v > 0, "finite and > 0")
+
+
+def _seed(text: str) -> int:
+    return _number(text, int, lambda v: 0 <= v < 2**31, "an integer in [0, 2**31)")
 
 
 def _add_preset(parser: argparse.ArgumentParser) -> None:
@@ -194,6 +203,45 @@ def cmd_characterize(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_scenario_list(args: argparse.Namespace) -> int:
+    """Table of the built-in base-motion scenarios."""
+    from gyro_sim_ros.scenarios import get_scenario, scenario_names
+    rows = [get_scenario(name) for name in scenario_names()]
+    width = max(len("name"), *(len(s.name) for s in rows))
+    print(f"{'name':<{width}}  {'domain':<10}  {'duration':>8}  description")
+    for s in rows:
+        print(f"{s.name:<{width}}  {s.domain:<10}  {s.duration_s:>6.3g} s  {s.description}")
+    return 0
+
+
+def cmd_scenario_record(args: argparse.Namespace) -> int:
+    """Record a scenario as a rosbag2 folder (mcap)."""
+    from gyro_sim_ros.ros.bag import record_scenario
+    path = record_scenario(args.name, args.out, rate_hz=args.rate, duration_s=args.duration,
+                           message_type=args.message_type, frame_id=args.frame_id,
+                           topic=args.topic)
+    print(path)
+    return 0
+
+
+def _progress(done: int, total: int) -> None:
+    if sys.stderr.isatty():
+        end = "\n" if done >= total else ""
+        print(f"\rreplay: {done}/{total} input messages", end=end, file=sys.stderr, flush=True)
+
+
+def cmd_bag_replay(args: argparse.Namespace) -> int:
+    """Replay a bag's base motion through the emulated triad into a new bag."""
+    from gyro_sim_ros.ros.bag import plot_replay, replay_bag
+    summary = replay_bag(args.bag, args.out, topic=args.topic, preset=args.preset,
+                         seed=args.seed, progress=_progress)
+    for line in summary.lines():
+        print(line)
+    if args.plot:
+        print(f"plot:       {plot_replay(args.out, args.plot)}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``gyro-sim`` argument parser."""
     parser = argparse.ArgumentParser(prog="gyro-sim", description=__doc__)
@@ -263,6 +311,52 @@ def build_parser() -> argparse.ArgumentParser:
     char.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     char.add_argument("--quick", action="store_true", help="short records (< 30 s)")
     char.set_defaults(func=cmd_characterize)
+
+    scen = sub.add_parser("scenario", help="built-in base-motion scenarios: list, record as a bag",
+                          description="Named automotive and aerospace base-motion scenarios "
+                                      "(gyro_sim_ros.scenarios).")
+    scen_sub = scen.add_subparsers(dest="action", required=True)
+    scen_list = scen_sub.add_parser("list", help="table: name, domain, duration, description",
+                                    description="List the built-in scenarios.")
+    scen_list.set_defaults(func=cmd_scenario_list)
+    rec = scen_sub.add_parser("record", help="record a scenario as a rosbag2 folder (mcap)",
+                              description="Write a rosbag2 folder (metadata.yaml version 9 + one "
+                                          ".mcap) with the scenario's base motion on --topic and "
+                                          "the truth /scenario/angular_acceleration; stamps and "
+                                          "log times 1700000000 s + k / rate, exact in ns.")
+    rec.add_argument("name", help="scenario name (gyro-sim scenario list)")
+    rec.add_argument("--out", required=True, help="bag folder to create (new or empty)")
+    rec.add_argument("--rate", type=_positive_float, default=1000.0,
+                     help="sample rate [Hz] (default 1000)")
+    rec.add_argument("--duration", type=_positive_float, default=None,
+                     help="length [s] (default: the scenario's)")
+    rec.add_argument("--message-type", choices=["twist_stamped", "imu", "odometry"],
+                     default="twist_stamped", help="base-motion message type "
+                     "(geometry_msgs/TwistStamped, sensor_msgs/Imu, nav_msgs/Odometry)")
+    rec.add_argument("--frame-id", default="base_link", help="body frame id (default base_link)")
+    rec.add_argument("--topic", default="/base_motion", help="topic (default /base_motion)")
+    rec.set_defaults(func=cmd_scenario_record)
+
+    bag = sub.add_parser("bag", help="rosbag2 tools: replay a bag through the emulated gyro",
+                         description="Offline use of the emulated gyro triad on rosbag2 folders.")
+    bag_sub = bag.add_subparsers(dest="action", required=True)
+    rep = bag_sub.add_parser("replay", help="run the triad on a bag's base motion, write a bag",
+                             description="Decode the input topic (TwistStamped, Twist, Imu or "
+                                         "Odometry) as gyro_node does and write a new bag with "
+                                         "the input copied through, /imu/data_raw (once the drive "
+                                         "is locked), /gyro/true_rate, /gyro/in_phase, "
+                                         "/gyro/quadrature. Calibrates the device first (a few "
+                                         "seconds).")
+    rep.add_argument("bag", help="input rosbag2 folder (mcap or sqlite3)")
+    rep.add_argument("--out", required=True, help="output bag folder to create (new or empty)")
+    rep.add_argument("--topic", default=None,
+                     help="input topic (default: the bag's only topic of a supported type)")
+    rep.add_argument("--preset", choices=["table3", "table3_matched", "table3_ideal"],
+                     default="table3", help="sensor preset (default table3)")
+    rep.add_argument("--seed", type=_seed, default=0, help="noise seed (default 0)")
+    rep.add_argument("--plot", default=None, metavar="PNG",
+                     help="also write a PNG: true vs emulated rate and the error per axis")
+    rep.set_defaults(func=cmd_bag_replay)
     return parser
 
 

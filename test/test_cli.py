@@ -16,20 +16,13 @@ from numpy.testing import assert_allclose
 from gyro_sim_ros.cli import main
 
 import independent_beam as ib
+from cli_harness import run
 
 T1 = ib.TABLE1_PAPER
 T3 = ib.TABLE3_PAPER
 SUBCOMMANDS = ["frequency", "modes", "simulate", "figures", "demo"]
 
 
-def run(argv, capsys):
-    """(exit code, stdout, stderr) of ``gyro-sim argv``; any other exception fails the test."""
-    try:
-        code = main(argv)
-    except SystemExit as exc:
-        code = exc.code
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def _csv(text):

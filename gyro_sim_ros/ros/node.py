@@ -63,6 +63,7 @@ from gyro_sim_ros.errors import GyroSimError, ParameterError
 from gyro_sim_ros.physics.motion import BaseMotion
 from gyro_sim_ros.input_motion import (GravityMode, MotionEstimator, MotionLimits, Mounting,
                                        Rejection)
+from gyro_sim_ros.pipeline import MODEL_T0_NS, InputPipeline
 from gyro_sim_ros.ros import parameters as P
 from gyro_sim_ros.ros.cdr import (ImuEncoder, Vector3StampedEncoder, decode_imu,
                                   decode_odometry, decode_twist, decode_twist_stamped)
@@ -70,7 +71,6 @@ from gyro_sim_ros.ros.diagnostics import NodeHealth, diagnostic_array
 from gyro_sim_ros.ros.throttled_log import ThrottledLog
 
 NODE_NAME = "gyro_node"
-MODEL_T0_NS = 1_000_000_000
 """Model time of the first accepted sample (1 s; stamps <= 0 count as missing)."""
 _THROTTLE_S = 5.0
 
@@ -129,16 +129,14 @@ class GyroNode(Node):
         self.add_post_set_parameters_callback(self._on_parameters_set)
 
         self.calibration = self._load_calibration()
-        self.triad = None
         self._new_triad_probe()
         self._warm_up()
         self._build_encoders()
 
-        # Time and state.
-        self._origin_ns: int | None = None
-        self._last_accepted_ns: int | None = None
-        self._last_model_t: float | None = None
-        self._held_motion = None
+        # Time and state: model time, estimator and triad (gyro_sim_ros/pipeline.py).
+        self.pipeline = InputPipeline(self.estimator, self._make_triad, self.output_rate_hz,
+                                      self._max_step_s, self._jump_ns, on_reset=self._on_reset,
+                                      on_skip=self._on_skip)
         self._next_aux_ns = 0
         self._next_disp_t = -math.inf
         self._capture_end_t: float | None = None
@@ -146,9 +144,6 @@ class GyroNode(Node):
         # Statistics.
         self._received = 0
         self._conversion_errors = 0
-        self._resets = 0
-        self._slips = 0
-        self._skipped_ns = 0
         self._published = 0
         self._published_period = 0
         self._accepted_period = 0
@@ -160,7 +155,6 @@ class GyroNode(Node):
         self._proc_sum = 0.0
         self._proc_n = 0
         self._proc_max = 0.0
-        self._period_ema = 0.0
         self._last_drive_ready = [False] * 3
         self._last_drive_amp = [0.0] * 3
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -252,6 +246,9 @@ class GyroNode(Node):
         self._rt_ratio = float(self._p("realtime_warn_ratio"))
         if hasattr(self, "estimator"):
             self.estimator.limits = self._limits_from({})
+        if hasattr(self, "pipeline"):
+            self.pipeline.max_step_s = self._max_step_s
+            self.pipeline.jump_ns = self._jump_ns
 
     @staticmethod
     def _rate_to_period_ns(rate_hz: float) -> int | None:
@@ -415,74 +412,38 @@ class GyroNode(Node):
         if time.monotonic_ns() - self._last_diag_ns >= self._diag_period * 1e9:
             self._publish_diagnostics()
 
-    def _model_time(self, ns: int) -> float:
-        if ns <= 0:
-            return 0.0          # -> MISSING_STAMP
-        if self._last_accepted_ns is None:
-            self._origin_ns = ns - MODEL_T0_NS
-        elif ns < self._last_accepted_ns - self._jump_ns:
-            self._reset(f"time jumped back by {(self._last_accepted_ns - ns) / 1e9:.3f} s")
-            self._origin_ns = ns - MODEL_T0_NS
-        return (ns - self._origin_ns) / 1e9
+    @property
+    def triad(self):
+        """The running triad (None before the first accepted input and after a reset)."""
+        return self.pipeline.triad
 
-    def _reset(self, why: str) -> None:
+    def _on_reset(self, why: str) -> None:
         self.get_logger().warn(f"{why}: resetting the estimator and the triad")
-        self._resets += 1
-        self.estimator.reset()
-        self.triad = None
-        self._held_motion = None
-        self._last_accepted_ns = None
-        self._last_model_t = None
+
+    def _on_skip(self, skip_ns: int) -> None:
+        self._log.warning("skipped", f"skipped {skip_ns / 1e9:.3f} s of model time (input gap "
+                          f"or the node falling behind real time; max_step_s "
+                          f"{self._max_step_s:g} s)")
 
     def _process(self, raw, ns: int) -> None:
-        model_t = self._model_time(ns)
-        slip_ns = 0
-        if self._last_model_t is not None and model_t - self._last_model_t > self._max_step_s:
-            # Input pause or overload: skip model time, keep one input period of it.
-            step = self._period_ema if 0.0 < self._period_ema <= self._max_step_s else \
-                1.0 / self.output_rate_hz
-            slip_ns = int(round((model_t - self._last_model_t - step) * 1e9))
-            model_t = (ns - (self._origin_ns + slip_ns)) / 1e9
-            self.estimator.reset()          # no derivative across the skipped span
-        result = self.estimator.push(raw, stamp_s=model_t)
-        if isinstance(result, Rejection):
+        result = self.pipeline.push(raw, ns)
+        if type(result) is Rejection:
             self._rejected_period += 1
             self._log.warning(result.reason.value,
                               f"input rejected ({result.reason.value}): {result.detail}")
-            if slip_ns and self._last_model_t is not None:
-                # state was reset for nothing: make the next sample start afresh too
-                self.estimator.last_stamp_s = None
             return
-        if slip_ns:
-            self._origin_ns += slip_ns
-            self._slips += 1
-            self._skipped_ns += slip_ns
-            self._log.warning("skipped", f"skipped {slip_ns / 1e9:.3f} s of model time (input gap "
-                              f"or the node falling behind real time; max_step_s "
-                              f"{self._max_step_s:g} s)")
         self._accepted_period += 1
-        if self._last_model_t is not None:
-            dt = model_t - self._last_model_t
-            self._period_ema = dt if self._period_ema == 0.0 else \
-                self._period_ema + 0.01 * (dt - self._period_ema)
-        motion = result.motion
-        if self.triad is None:
-            self.triad = self._make_triad(model_t)
+        if result.new_triad:
             self._next_disp_t = -math.inf
-        held_motion = self._held_motion
-        stamps, floats, flags = self.triad.update_rows(model_t, motion)
-        self._held_motion = motion
-        self._last_accepted_ns = ns
-        self._last_model_t = model_t
-        if stamps:
-            self._publish_readings(stamps, floats, flags, held_motion)
-        self._publish_raw(model_t)
+        if result.stamps:
+            self._publish_readings(result.stamps, result.floats, result.flags, result.held_motion)
+        self._publish_raw(result.model_t)
 
     # ------------------------------------------------------------------ #
     # Output
     # ------------------------------------------------------------------ #
     def _stamp_ns(self, model_t: float) -> int:
-        return self._origin_ns + int(round(model_t * 1e9))
+        return self.pipeline.stamp_ns(model_t)
 
     def _build_encoders(self) -> None:
         """CDR templates of the outputs for the current frame id, covariances and
@@ -621,8 +582,8 @@ class GyroNode(Node):
         elapsed = max(1e-9, (now_steady - self._last_diag_ns) / 1e9)
         self._last_diag_ns = now_steady
         now_ns = self.get_clock().now().nanoseconds
-        since = (None if self._last_accepted_ns is None
-                 else (now_ns - self._last_accepted_ns) / 1e9)
+        last_ns = self.pipeline.last_accepted_ns
+        since = None if last_ns is None else (now_ns - last_ns) / 1e9
         est = self.estimator
         counters = {}
         if self.triad is not None:
@@ -638,8 +599,8 @@ class GyroNode(Node):
             rejected_last_period=self._rejected_period,
             input_rate_hz=self._accepted_period / elapsed,
             stale=since is None or since > self._stale_timeout_s, seconds_since_input=since,
-            gaps=est.gap_count, clipped_derivatives=est.saturated, resets=self._resets,
-            slips=self._slips, skipped_s=self._skipped_ns / 1e9,
+            gaps=est.gap_count, clipped_derivatives=est.saturated, resets=self.pipeline.resets,
+            slips=self.pipeline.skips, skipped_s=self.pipeline.skipped_ns / 1e9,
             conversion_errors=self._conversion_errors,
             published=self._published, output_rate_hz=self._published_period / elapsed,
             output_data_rate_hz=self.output_rate_hz,
@@ -650,7 +611,7 @@ class GyroNode(Node):
             rejected_parameter_updates=self._param_rejections,
             last_parameter_rejection=self._last_param_rejection,
             mean_processing_s=self._proc_sum / self._proc_n if self._proc_n else 0.0,
-            max_processing_s=self._proc_max, mean_input_period_s=self._period_ema,
+            max_processing_s=self._proc_max, mean_input_period_s=self.pipeline.period_ema,
             realtime_warn_ratio=self._rt_ratio)
         self._accepted_period = self._rejected_period = self._published_period = 0
         self._saturated_period = self._large_period = 0

@@ -41,6 +41,7 @@ from gyro_sim_ros.input_motion import STANDARD_GRAVITY_M_S2
 from gyro_sim_ros.physics.motion import cross3
 from gyro_sim_ros.ros.conversions import nanoseconds_to_stamp
 from gyro_sim_ros.ros.node import run_main
+from gyro_sim_ros.scenarios import integrate_orientation
 
 SCENARIOS = ("demo", "constant", "sequence")
 MESSAGE_TYPES = {"twist_stamped": TwistStamped, "twist": Twist, "imu": Imu,
@@ -175,19 +176,7 @@ class ScenarioPublisher(Node):
 
     def _integrate(self, w: np.ndarray, dt: float) -> None:
         """q <- q (x) exp(w dt / 2): body-frame angular velocity."""
-        angle = float(np.linalg.norm(w)) * dt
-        if angle == 0.0:
-            return
-        axis = w / np.linalg.norm(w)
-        s = math.sin(angle / 2.0)
-        dq = np.array([axis[0] * s, axis[1] * s, axis[2] * s, math.cos(angle / 2.0)])
-        x1, y1, z1, w1 = self.q
-        x2, y2, z2, w2 = dq
-        q = np.array([w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-                      w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
-                      w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
-                      w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2])
-        self.q = q / np.linalg.norm(q)
+        self.q = np.array(integrate_orientation(self.q, w, dt))
 
 
 def _set(vector, values) -> None:

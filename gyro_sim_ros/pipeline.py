@@ -1,0 +1,151 @@
+"""From input samples to triad readings: model time, the motion estimator and the triad.
+
+The per-input rules of the emulator, shared by the live node (``ros/node.py``) and the
+offline bag replay (``ros/bag.py``), with no ROS dependency:
+
+* **model time** = (stamp - origin) / 1e9 s, the origin set at the first accepted sample
+  so that it is at ``MODEL_T0_NS`` (1 s; the triad is powered on then);
+* a stamp more than ``jump_ns`` before the last accepted one (a bag looping, a simulation
+  restarting) **resets** the estimator and drops the triad: the next sample starts afresh;
+* a step longer than ``max_step_s`` (an input pause, or the node falling behind) is
+  **skipped**: the origin moves on so that model time advances by one mean input period
+  (``period_ema``, else one output period), and the estimator takes no derivative across it;
+* each accepted sample holds its motion from its stamp on (the triad integrates the
+  previous motion up to it, then holds this one): ``GyroTriad.update_rows``.
+
+Output stamps are ``origin + round(model time * 1e9)`` ns (:meth:`InputPipeline.stamp_ns`),
+i.e. on the input's own clock.
+"""
+
+from __future__ import annotations
+
+from typing import Callable, NamedTuple
+
+from gyro_sim_ros.input_motion import MotionEstimator, RawSample, Rejection
+from gyro_sim_ros.physics.motion import BaseMotion
+
+#: Model time of the first sample after a start or a reset [ns].
+MODEL_T0_NS = 1_000_000_000
+
+
+class Advance(NamedTuple):
+    """An accepted sample: the triad's readings over the step it ended (see
+    ``GyroTriad.update_rows``) and what the caller needs to publish them."""
+
+    stamps: list
+    floats: list
+    flags: list
+    model_t: float
+    #: The motion held over the step (the previous sample's), None after a (re)start.
+    held_motion: BaseMotion | None
+    #: The triad was (re)built for this sample.
+    new_triad: bool
+
+
+class InputPipeline:
+    """Input samples -> readings, with the rules in the module docstring.
+
+    Parameters
+    ----------
+    estimator : MotionEstimator
+        Kept (and reset) here; its limits may be changed by the owner at any time.
+    make_triad : callable
+        ``make_triad(start_time_s)`` -> a triad powered on then (``GyroTriad`` or the same API).
+    output_rate_hz : float
+        The triad's output data rate (the skip step before any input period is known).
+    max_step_s, jump_ns : float, int
+        The skip and reset thresholds (may be changed between samples).
+    on_reset, on_skip : callable or None
+        Told ``why`` (str) of a reset, and the skipped nanoseconds of a skip (for logs).
+    """
+
+    def __init__(self, estimator: MotionEstimator, make_triad: Callable[[float], object],
+                 output_rate_hz: float, max_step_s: float, jump_ns: int,
+                 on_reset: Callable[[str], None] | None = None,
+                 on_skip: Callable[[int], None] | None = None) -> None:
+        self.estimator = estimator
+        self.make_triad = make_triad
+        self.output_rate_hz = float(output_rate_hz)
+        self.max_step_s = float(max_step_s)
+        self.jump_ns = int(jump_ns)
+        self.on_reset = on_reset
+        self.on_skip = on_skip
+        self.triad = None
+        self.origin_ns: int | None = None
+        self.last_accepted_ns: int | None = None
+        self.last_model_t: float | None = None
+        self.held_motion: BaseMotion | None = None
+        #: Exponential mean of the accepted input period [s] (0 until known).
+        self.period_ema = 0.0
+        self.resets = 0
+        self.skips = 0
+        self.skipped_ns = 0
+
+    def reset(self, why: str) -> None:
+        """Forget the estimator's state and the triad: the next sample starts afresh."""
+        self.resets += 1
+        if self.on_reset is not None:
+            self.on_reset(why)
+        self.estimator.reset()
+        self.triad = None
+        self.held_motion = None
+        self.last_accepted_ns = None
+        self.last_model_t = None
+
+    def model_time(self, ns: int) -> float:
+        """Model time [s] of stamp ``ns`` (resetting on a jump back; 0 for ns <= 0, which the
+        estimator rejects as a missing stamp)."""
+        if ns <= 0:
+            return 0.0
+        if self.last_accepted_ns is None:
+            self.origin_ns = ns - MODEL_T0_NS
+        elif ns < self.last_accepted_ns - self.jump_ns:
+            self.reset(f"time jumped back by {(self.last_accepted_ns - ns) / 1e9:.3f} s")
+            self.origin_ns = ns - MODEL_T0_NS
+        return (ns - self.origin_ns) / 1e9
+
+    def stamp_ns(self, model_t: float) -> int:
+        """The input-clock stamp [ns] of model time ``model_t``."""
+        return self.origin_ns + int(round(model_t * 1e9))
+
+    def push(self, raw: RawSample, ns: int) -> Advance | Rejection:
+        """One input sample stamped ``ns``: a :class:`Rejection` (state unchanged but for a
+        reset the stamp caused), or the :class:`Advance` of the triad to it."""
+        model_t = self.model_time(ns)
+        last_t = self.last_model_t
+        skip_ns = 0
+        if last_t is not None and model_t - last_t > self.max_step_s:
+            period = self.period_ema
+            step = period if 0.0 < period <= self.max_step_s else 1.0 / self.output_rate_hz
+            skip_ns = int(round((model_t - last_t - step) * 1e9))
+            model_t = (ns - (self.origin_ns + skip_ns)) / 1e9
+            self.estimator.reset()          # no derivative across the skipped span
+        result = self.estimator.push(raw, stamp_s=model_t)
+        if type(result) is Rejection:
+            if skip_ns and last_t is not None:
+                # the state was reset for nothing: make the next sample start afresh too
+                self.estimator.last_stamp_s = None
+            return result
+        if skip_ns:
+            self.origin_ns += skip_ns
+            self.skips += 1
+            self.skipped_ns += skip_ns
+            if self.on_skip is not None:
+                self.on_skip(skip_ns)
+        if last_t is not None:
+            dt = model_t - last_t
+            self.period_ema = dt if self.period_ema == 0.0 else \
+                self.period_ema + 0.01 * (dt - self.period_ema)
+        motion = result.motion
+        new_triad = self.triad is None
+        if new_triad:
+            self.triad = self.make_triad(model_t)
+        held = self.held_motion
+        stamps, floats, flags = self.triad.update_rows(model_t, motion)
+        self.held_motion = motion
+        self.last_accepted_ns = ns
+        self.last_model_t = model_t
+        return Advance(stamps, floats, flags, model_t, held, new_triad)
+
+
+__all__ = ["Advance", "InputPipeline", "MODEL_T0_NS"]
