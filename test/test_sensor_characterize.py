@@ -8,7 +8,7 @@ def test_characterize_cli_quick(tmp_path, capsys):
     assert main(["characterize", "--quick", "--out", str(tmp_path)]) == 0
     text = capsys.readouterr().out
     for key in ("scale factor", "nonlinearity", "-3 dB bandwidth", "ARW", "bias instability", "cross-axis",
-                "g-sensitivity", "V3*omega1"):
+                "g-sensitivity", "V3*omega1", "per-sample noise std"):
         assert key in text
     assert sorted(p.name for p in tmp_path.glob("*.png")) == ["allan.png", "bandwidth.png", "scale_factor.png",
                                                             "startup.png"]

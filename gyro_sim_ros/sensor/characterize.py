@@ -16,6 +16,7 @@ from gyro_sim_ros.physics.motion import BaseMotion
 from gyro_sim_ros.sensor.calibration import Calibration, calibrate, lock_drive
 from gyro_sim_ros.sensor.chain import SensorChain
 from gyro_sim_ros.sensor.config import NoiseConfig, SensorConfig, rad_s_to_deg_h, rad_sqrt_s_to_arw
+from gyro_sim_ros.sensor.rate_noise import rate_noise_correlation_time_s
 from gyro_sim_ros.sensor.triad import GyroTriad, gauss_markov_sigma_rad_s
 
 G = 9.80665
@@ -76,7 +77,14 @@ def allan(config: SensorConfig, cal: Calibration, record_s: float, seed: int = 0
     sel = (tau_out >= 0.05) & (tau_out <= min(1.0, record_s / 10))
     arw = float(np.mean(ad[sel] * np.sqrt(tau_out[sel])))
     k_min = int(np.argmin(ad))
+    # per-sample noise: the record's variance about its mean (turn-on bias removed) against the
+    # published covariance; relative sigma of the record's value sqrt(2 T_c / T) / sqrt(3)
+    sample_variance = float(np.mean(np.var(rates, axis=0, ddof=1)))
+    t_c = rate_noise_correlation_time_s(config, cal.scale_factor_m_per_rad_s, cal.drive_frequency_rad_s)
     return {"taus_s": tau_out, "adev_rad_s": ad, "arw_rad_sqrt_s": arw,
+            "sample_std_rad_s": math.sqrt(sample_variance),
+            "sample_std_rel_sigma": 0.5 * math.sqrt(2.0 * t_c / record_s / 3.0),
+            "published_std_rad_s": float(np.sqrt(np.mean(triad.rate_variance_rad2_s2))),
             "arw_deg_sqrt_h": rad_sqrt_s_to_arw(arw),
             "floor_deg_h": rad_s_to_deg_h(ad[k_min]) / 0.664, "floor_at_end": k_min >= len(ad) - 2,
             "predicted_arw_deg_sqrt_h": float(triad.arw_deg_sqrt_h()[0]),
@@ -201,6 +209,9 @@ def characterize(preset: str = "table3", out_dir: str | Path = "out/sensor", see
         ("-3 dB bandwidth", f"{bw['f3db_hz']:.1f}", "Hz"),
         ("ARW (Allan, tau 0.05-1 s)", f"{al['arw_deg_sqrt_h']:.3f}", "deg/sqrt(h)"),
         ("ARW predicted (k_B T, Q, m)", f"{al['predicted_arw_deg_sqrt_h']:.3f}", "deg/sqrt(h)"),
+        ("per-sample noise std (record)",
+         f"{al['sample_std_rad_s']:.5f}+-{al['sample_std_rel_sigma'] * al['sample_std_rad_s']:.5f}", "rad/s"),
+        ("per-sample noise std (published)", f"{al['published_std_rad_s']:.5f}", "rad/s"),
         ("Allan floor in physics record", f"{al['floor_deg_h']:.1f}{' (not reached)' if al['floor_at_end'] else ''}",
          "deg/h (min/0.664)"),
         ("bias instability (bias model, Allan)", f"{bias['bias_instability_deg_h']:.2f}", "deg/h"),

@@ -31,7 +31,10 @@ from gyro_sim_ros.sensor.calibration import Calibration, calibrate
 from gyro_sim_ros.sensor.chain import SensorChain
 from gyro_sim_ros.sensor.chain import _kernel_module as _chain_kernels
 from gyro_sim_ros.sensor.chain import bit_generator_pointers
-from gyro_sim_ros.sensor.config import K_BOLTZMANN, SensorConfig, arw_to_rad_sqrt_s, deg_h_to_rad_s
+from gyro_sim_ros.sensor.config import SensorConfig, arw_to_rad_sqrt_s, deg_h_to_rad_s
+from gyro_sim_ros.sensor.rate_noise import (rate_noise_correlation_time_s, rate_noise_transfers,  # noqa: F401
+                                          small_signal_gain, thermomechanical_rate_psd,
+                                          white_rate_psds, white_rate_variance_rad2_s2)
 
 
 _NO_RAW = (np.zeros(0), np.zeros((3, 0, 2)))
@@ -146,22 +149,6 @@ class BiasModel:
         return self.turn_on + self.gm + self.walk
 
 
-def thermomechanical_rate_psd(config: SensorConfig) -> float:
-    """One-sided rate-equivalent PSD of the Brownian force [(rad/s)^2/Hz].
-
-    The band-pass Brownian force (one-sided PSD 4 k T c_s at the tip) has an
-    in-phase-with-Coriolis baseband part of one-sided PSD 2 * 4 k T c_s; the
-    tip-referred Coriolis force is 2 m_eff A omega_d omega1, so
-    S_omega = 8 k T c_s / (2 m_eff A omega_d)^2.
-    """
-    dev = config.device
-    m_eff, _ = dev.modal_tip()
-    _, c_sense = dev.tip_damping_n_s_m()
-    w_d, _ = dev.natural_frequencies_rad_s()
-    gain = 2.0 * m_eff * config.drive.amplitude_setpoint_m * w_d
-    return 8.0 * K_BOLTZMANN * dev.temperature_k * c_sense / gain**2
-
-
 class GyroTriad:
     """Emulated three-axis vibrating-beam gyroscope (see module docstring and docs/SENSOR.md).
 
@@ -175,6 +162,17 @@ class GyroTriad:
         Power-on time; the drive starts from rest (start-up transient emulated).
     calibration : Calibration or None
         Factory calibration; None runs :func:`calibrate` (cached per config).
+
+    Attributes
+    ----------
+    rate_noise_density_rad_s_sqrt_hz : ndarray (3,)
+        One-sided low-frequency white rate-noise density sqrt(S_th + S_ro) (the ARW line; what
+        long averages see) [rad/s/sqrt(Hz)].
+    rate_variance_rad2_s2 : ndarray (3,)
+        Per-sample variance of the rate output about its mean (the REP 145 covariance diagonal
+        the node publishes): :func:`white_rate_variance_rad2_s2` (white sources through the sense
+        mode, with its split peak, and the low-pass, for sub-steps of ``loop_period_s``) plus the
+        stationary Gauss-Markov variance. The turn-on bias (constant per run) is not included.
     """
 
     def __init__(self, config: SensorConfig | None = None, seed: int = 0, start_time_s: float = 0.0,
@@ -204,17 +202,11 @@ class GyroTriad:
         self._pool = (np.empty((0, 6, 3)),)      # kernel path: blocks of the next readings (see _new_pool)
         self._pool_at = 0
         self._loop_period_s = config.drive.loop_period_s
-        sf = calibration.scale_factor_m_per_rad_s
-        noise, ele = config.noise, config.electronics
-        pick = noise.pickoff_noise_m_sqrt_hz ** 2
-        if ele.adc_bits is not None:
-            lsb = 2 * ele.sense_adc_full_scale_m / 2 ** ele.adc_bits
-            pick += lsb**2 / (6.0 * config.raw_sample_rate_hz)
-        thermal = thermomechanical_rate_psd(config) if noise.thermomechanical else 0.0
-        density = math.sqrt(thermal + 2.0 * pick / sf**2)
-        self.rate_noise_density_rad_s_sqrt_hz = np.full(3, density)
-        self.rate_variance_rad2_s2 = np.full(3, density**2 * ele.lpf_noise_bandwidth_hz
-                                             + gauss_markov_sigma_rad_s(config) ** 2)
+        psds = white_rate_psds(config, calibration.scale_factor_m_per_rad_s)
+        self.rate_noise_density_rad_s_sqrt_hz = np.full(3, math.sqrt(sum(psds)))
+        self.rate_variance_rad2_s2 = np.full(3, white_rate_variance_rad2_s2(
+            config, calibration.scale_factor_m_per_rad_s, calibration.drive_frequency_rad_s, _psds=psds)
+            + gauss_markov_sigma_rad_s(config) ** 2)
 
     def __getstate__(self) -> dict:
         """Pickle / deepcopy without the kernel setup (it holds the address of the bias Generator's
@@ -539,4 +531,6 @@ class GyroTriad:
 
 
 __all__ = ["GyroTriad", "GyroReading", "BiasModel", "LargeDeflectionWarning",
-           "thermomechanical_rate_psd", "gauss_markov_sigma_rad_s", "arw_to_rad_sqrt_s"]
+           "thermomechanical_rate_psd", "gauss_markov_sigma_rad_s", "arw_to_rad_sqrt_s",
+           "white_rate_psds", "rate_noise_transfers", "small_signal_gain", "white_rate_variance_rad2_s2",
+           "rate_noise_correlation_time_s"]
