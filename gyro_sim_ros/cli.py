@@ -25,6 +25,7 @@ from gyro_sim_ros.physics.reference import drive_forces, ramp_motion, simulate_r
 
 MAX_RANGE_POINTS = 1_000_000
 MAX_SAMPLES = 10_000_000
+PLOT_SUFFIXES = (".png", ".pdf", ".svg")        # what `bag replay --plot` writes (by matplotlib)
 
 
 def parse_range(text: str) -> np.ndarray:
@@ -233,6 +234,9 @@ def _progress(done: int, total: int) -> None:
 def cmd_bag_replay(args: argparse.Namespace) -> int:
     """Replay a bag's base motion through the emulated triad into a new bag."""
     from gyro_sim_ros.ros.bag import plot_replay, replay_bag
+    if args.plot and Path(args.plot).suffix.lower() not in PLOT_SUFFIXES:
+        raise GyroSimError(f"--plot {args.plot!r}: the file name must end in one of "
+                           f"{', '.join(PLOT_SUFFIXES)}")
     summary = replay_bag(args.bag, args.out, topic=args.topic, preset=args.preset,
                          seed=args.seed, progress=_progress)
     for line in summary.lines():

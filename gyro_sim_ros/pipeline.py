@@ -28,6 +28,15 @@ from gyro_sim_ros.physics.motion import BaseMotion
 MODEL_T0_NS = 1_000_000_000
 
 
+def rows_finite(fields: list) -> bool:
+    """Every value of a reading's float rows (``GyroTriad.update_rows``) is finite (0 * x is 0
+    unless x is NaN/Inf): the check before anything is published or written."""
+    total = 0.0
+    for a, b, c in fields:
+        total += 0.0 * a + 0.0 * b + 0.0 * c
+    return total == 0.0
+
+
 class Advance(NamedTuple):
     """An accepted sample: the triad's readings over the step it ended (see
     ``GyroTriad.update_rows``) and what the caller needs to publish them."""
@@ -148,4 +157,4 @@ class InputPipeline:
         return Advance(stamps, floats, flags, model_t, held, new_triad)
 
 
-__all__ = ["Advance", "InputPipeline", "MODEL_T0_NS"]
+__all__ = ["Advance", "InputPipeline", "MODEL_T0_NS", "rows_finite"]

@@ -558,8 +558,9 @@ _BUILT_IN = (
         "lane_change", "automotive",
         "Double lane change at 25 m/s: each lane change is a +/- pair of 1 s raised-cosine "
         "yaw-rate pulses of 0.25 rad/s (3.1 m offset, 6.25 m/s^2 peak lateral), there at "
-        "1-3 s and back at 4.5-6.5 s, with a roll rate of -0.1 times the yaw rate: "
-        "transient yaw/roll cross-coupling with lateral specific force.",
+        "1-3 s and back at 4.5-6.5 s, with a synthetic roll rate of -0.1 times the yaw rate "
+        "(a kinematic cross-axis input, not a suspension roll model): transient yaw/roll "
+        "cross-coupling with lateral specific force.",
         8.0, _lane_change),
     Scenario(
         "rough_road", "automotive",

@@ -419,6 +419,9 @@ def test_replay_topic_selection_and_twist_log_time(tmp_path, calibration):
     assert log_times == sorted(log_times)
     stamped = [(m.log_time, _stamp(d)) for _, c, m, d in messages if c.topic == "/stamped"]
     assert all(log == stamp + latency for log, stamp in stamped)
+    # each reading is logged when the input that produced it was (a recording of the node)
+    outputs = [(m.log_time, _stamp(d)) for _, c, m, d in messages if c.topic == "/gyro/true_rate"]
+    assert outputs and all(log == stamp + latency for log, stamp in outputs)
     true = [_stamp(d) for _, c, _, d in messages if c.topic == "/gyro/true_rate"]
     assert true[-1] == START + 299 * PERIOD_NS                   # from the header stamps
 
@@ -520,6 +523,10 @@ def test_cli_record_replay_plot(tmp_path, capsys, calibration):
     (["bag", "replay", "{tmp}/missing", "--out", "{tmp}/d"], "no such file"),
     (["bag", "replay", "{tmp}", "--out", "{tmp}/e", "--preset", "table9"], "--preset"),
     (["bag", "replay", "{tmp}", "--out", "{tmp}/f", "--seed", "-1"], "--seed"),
+    (["bag", "replay", "{tmp}", "--out", "{tmp}/g", "--plot", "{tmp}/p.jpeg2"], ".png"),
+    (["scenario", "record", "coning", "--out", "{tmp}/h", "--topic", "/base-motion"], "topic"),
+    (["scenario", "record", "coning", "--out", "{tmp}/i", "--topic", "/1x"], "topic"),
+    (["scenario", "record", "coning", "--out", "{tmp}/j", "--topic", "//a"], "topic"),
 ])
 def test_cli_bad_input_exits_2(tmp_path, capsys, argv, message):
     argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]

@@ -28,7 +28,7 @@ PACKAGE_XML = REPO_ROOT / 'package.xml'
 PY_KEYS = {'python3-numpy': 'numpy', 'python3-scipy': 'scipy',
            'python3-matplotlib': 'matplotlib', 'python3-pytest': 'pytest'}
 # Packages that must stay importable without ROS.
-ROS_FREE_DIRS = ['physics', 'sensor']
+ROS_FREE_DIRS = ['physics', 'sensor', 'scenarios', 'pipeline']   # subpackages and modules
 
 
 def _xml():
@@ -226,7 +226,8 @@ def test_console_script_help(venv_bin, exe):
 
 def _python_files(subdir):
     root = REPO_ROOT / PKG / subdir
-    return sorted(root.rglob('*.py')) if root.is_dir() else []
+    module = root.with_suffix('.py')
+    return sorted(root.rglob('*.py')) if root.is_dir() else [module] if module.is_file() else []
 
 
 def _rclpy_imports(path):
@@ -267,7 +268,7 @@ def test_no_rclpy_import(subdir):
 
 @pytest.mark.parametrize('subdir', ROS_FREE_DIRS)
 def test_import_does_not_load_rclpy(venv_python, subdir):
-    if not (REPO_ROOT / PKG / subdir).is_dir():
+    if not _python_files(subdir):
         pytest.skip(f'gyro_sim_ros/{subdir} does not exist yet')
     code = (f'import sys, gyro_sim_ros.{subdir}\n'
             f'assert gyro_sim_ros.__file__.startswith({str(REPO_ROOT / PKG)!r}), '

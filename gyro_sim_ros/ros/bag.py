@@ -1,7 +1,8 @@
 """Scenario bags: record a motion scenario as a rosbag2, replay a rosbag2 through the gyro.
 
-ROS-free (no rclpy): bags are written and read with the ``rosbags`` library, so
-this runs wherever the package does, without a ROS install. README "Scenario bags".
+No rclpy and no running ROS system: bags are written and read with the ``rosbags``
+library (the node's parameter defaults come from ``ros/parameters.py``, which needs
+only the pip-installed message packages). README "Scenario bags".
 
 Recording (:func:`record_scenario`)
 -----------------------------------
@@ -39,7 +40,9 @@ stamps (Twist: the bag log time, as the node stamps a Twist on arrival), origin
 = first accepted stamp - 1 s, a reset on a jump back of more than
 ``time_jump_reset_s``, a skip of steps longer than ``max_step_s``. The output
 bag (same storage format) holds the input topic copied through (same type,
-bytes and log times) and, stamped and logged at each reading's ODR instant:
+bytes and log times) and, stamped at each reading's ODR instant and logged at the
+log time of the input that produced it (as a recording of the live node would have
+them, so a bag whose header stamps are not on its log clock still plays in step):
 
 * ``/imu/data_raw`` (``sensor_msgs/msg/Imu``, frame ``imu_link``): the emulated
   rate, covariance diag(rate_variance_rad2_s2), orientation and linear
@@ -60,9 +63,9 @@ is passed in.
 
 from __future__ import annotations
 
-import heapq
 import itertools
 import math
+import re
 import shutil
 import warnings
 from dataclasses import dataclass
@@ -72,10 +75,10 @@ from typing import Callable, Iterator
 
 import numpy as np
 
-from gyro_sim_ros.errors import GyroSimError, InputError, ParameterError
+from gyro_sim_ros.errors import InputError, ParameterError
 from gyro_sim_ros.input_motion import (GravityMode, MotionEstimator, MotionLimits,
                                        Rejection, quaternion_to_matrix)
-from gyro_sim_ros.pipeline import MODEL_T0_NS, InputPipeline
+from gyro_sim_ros.pipeline import MODEL_T0_NS, InputPipeline, rows_finite
 from gyro_sim_ros.ros.cdr import (ImuEncoder, Vector3StampedEncoder, decode_imu,
                                   decode_odometry, decode_twist, decode_twist_stamped)
 
@@ -118,7 +121,6 @@ CONVERSION_ERROR = "conversion_error"
 PROCESSING_ERROR = "processing_error"
 _NS = 1_000_000_000
 _VECTOR3STAMPED = "geometry_msgs/msg/Vector3Stamped"
-_MAX_PENDING = 200_000          # reorder buffer bound (messages) of the output writer
 
 
 # --------------------------------------------------------------------------- #
@@ -181,6 +183,17 @@ def _open_writer(path: Path, storage: str):
     return writer
 
 
+def _discard(writer, path: Path, exc: BaseException):
+    """Abort ``writer``, remove the half-written bag ``path`` and re-raise ``exc`` (a write
+    error -- disk full, permissions -- as InputError)."""
+    from rosbags.rosbag2.errors import WriterError
+    writer.abort()
+    shutil.rmtree(path, ignore_errors=True)
+    if isinstance(exc, (WriterError, OSError)):
+        raise InputError(f"cannot write the bag {str(path)!r}: {exc}") from None
+    raise exc
+
+
 def _stamp_grid(k: int, rate: Fraction) -> int:
     """round(k * 1e9 / rate) [ns], exact in integers (the rate's float value as a fraction)."""
     return round(Fraction(k * _NS) / rate)
@@ -189,6 +202,11 @@ def _stamp_grid(k: int, rate: Fraction) -> int:
 # --------------------------------------------------------------------------- #
 # Recording
 # --------------------------------------------------------------------------- #
+#: A fully qualified ROS 2 topic name (the rcl rules: '/'-separated tokens of alphanumerics
+#: and '_', no token starting with a digit, no '__', no empty token or trailing '/').
+_TOPIC_NAME = re.compile(r"(?:/(?!\d)(?!\w*__)\w+)+", re.ASCII)
+
+
 def _check_record_args(rate_hz, duration_s, message_type, frame_id, topic, start_ns) -> None:
     if isinstance(rate_hz, bool) or not isinstance(rate_hz, (int, float)) \
             or not math.isfinite(rate_hz) or rate_hz <= 0:
@@ -204,10 +222,10 @@ def _check_record_args(rate_hz, duration_s, message_type, frame_id, topic, start
             or any(c.isspace() or c == "\0" for c in frame_id):
         raise InputError(f"frame_id must be a non-empty frame id without a leading '/', "
                          f"spaces or NUL, got {frame_id!r}")
-    if not isinstance(topic, str) or not topic.startswith("/") or topic.endswith("/") \
-            or any(c.isspace() for c in topic):
-        raise InputError(f"topic must be an absolute ROS topic name such as '/base_motion', "
-                         f"got {topic!r}")
+    if not isinstance(topic, str) or not _TOPIC_NAME.fullmatch(topic):
+        raise InputError(f"topic must be an absolute ROS topic name such as '/base_motion' "
+                         f"(tokens of letters, digits and '_', not starting with a digit, "
+                         f"separated by single '/'), got {topic!r}")
     if isinstance(start_ns, bool) or not isinstance(start_ns, int) or not 0 < start_ns < 2**62:
         raise InputError(f"start_ns must be a positive integer [ns], got {start_ns!r}")
 
@@ -313,10 +331,8 @@ def record_scenario(name: str, out_dir: object, rate_hz: float = 1000.0,
             writer.write(conn, ns, store.serialize_cdr(msg, msgtype))
             writer.write(truth_conn, ns, store.serialize_cdr(truth, _VECTOR3STAMPED))
         writer.close()
-    except BaseException:
-        writer.abort()
-        shutil.rmtree(path, ignore_errors=True)
-        raise
+    except BaseException as exc:
+        _discard(writer, path, exc)
     return path
 
 
@@ -329,7 +345,7 @@ def _bag_error(path: Path, exc: BaseException) -> InputError:
 
 
 def _open_reader(in_dir: object):
-    """An open rosbags Reader of the rosbag2 folder (or .mcap / .db3 file) ``in_dir``.
+    """An open rosbags Reader of the rosbag2 folder ``in_dir``.
 
     Raises
     ------
@@ -530,45 +546,6 @@ def _pipeline(config, calibration, seed: int) -> InputPipeline:
                          int(round(float(_node_default("time_jump_reset_s")) * 1e9)))
 
 
-class _OrderedWriter:
-    """Writes messages in log-time order through a bounded heap.
-
-    ``release(t)`` writes everything logged at or before ``t``; past
-    ``max_pending`` messages the oldest are written regardless (still a valid bag)."""
-
-    def __init__(self, writer, max_pending: int = _MAX_PENDING) -> None:
-        self.writer = writer
-        self.max_pending = max_pending
-        self.heap: list = []
-        self.seq = 0
-
-    def add(self, time_ns: int, conn, data: bytes) -> None:
-        heapq.heappush(self.heap, (time_ns, self.seq, conn, data))
-        self.seq += 1
-        if len(self.heap) > self.max_pending:
-            self._pop()
-
-    def _pop(self) -> None:
-        time_ns, _, conn, data = heapq.heappop(self.heap)
-        self.writer.write(conn, time_ns, data)
-
-    def release(self, up_to_ns: int) -> None:
-        heap = self.heap
-        while heap and heap[0][0] <= up_to_ns:
-            self._pop()
-
-    def flush(self) -> None:
-        while self.heap:
-            self._pop()
-
-
-def _finite(fields: list) -> bool:
-    total = 0.0
-    for a, b, c in fields:
-        total += 0.0 * a + 0.0 * b + 0.0 * c      # NaN unless all finite
-    return total == 0.0
-
-
 def replay_bag(in_dir: object, out_dir: object, topic: str | None = None,
                preset: str = "table3", seed: int = 0, config=None, calibration=None,
                progress: Callable[[int, int], None] | None = None) -> ReplaySummary:
@@ -577,7 +554,7 @@ def replay_bag(in_dir: object, out_dir: object, topic: str | None = None,
     Parameters
     ----------
     in_dir : path
-        A rosbag2 folder (mcap or sqlite3), or a single .mcap / .db3 file.
+        A rosbag2 folder (mcap or sqlite3; with its metadata.yaml).
     out_dir : path
         The output bag folder (must not exist or be empty); same storage as the input.
     topic : str or None
@@ -642,10 +619,8 @@ def replay_bag(in_dir: object, out_dir: object, topic: str | None = None,
                 summary = _replay(reader, conns, in_path, out_path, topic, msgtype, total,
                                   pipeline, imu_encoder, vector3, writer, progress, variance)
             writer.close()
-        except BaseException:
-            writer.abort()
-            shutil.rmtree(out_path, ignore_errors=True)
-            raise
+        except BaseException as exc:
+            _discard(writer, out_path, exc)
     finally:
         reader.close()
     return summary
@@ -656,7 +631,7 @@ def _replay(reader, conns, in_path, out_path, topic, msgtype, total, pipeline,
     """The replay loop of :func:`replay_bag` (see the module docstring)."""
     store = _typestore()
     decode = INPUT_TYPES[msgtype]
-    out = _OrderedWriter(writer)
+    write = writer.write
     in_conns = {}
     for conn in conns:                      # the input topic, copied through as it is
         qos = list(getattr(conn.ext, "offered_qos_profiles", []) or [])
@@ -674,15 +649,13 @@ def _replay(reader, conns, in_path, out_path, topic, msgtype, total, pipeline,
     readings = outputs = unlocked = non_finite = saturated = large = 0
     first_out = last_out = None
     first_in = last_in = None
-    last_reading_ns = None
-    resets_seen = 0
     sq = [0.0, 0.0, 0.0]
     for conn, log_ns, data in _messages(reader, conns, in_path):
         inputs += 1
         if first_in is None:
             first_in = log_ns
         last_in = log_ns
-        out.add(log_ns, in_conns[conn.id], data)
+        write(in_conns[conn.id], log_ns, data)
         try:
             if decode is None:              # Twist: no header, stamped on arrival (log time)
                 ns, raw = log_ns, decode_twist(data, 0.0)
@@ -694,20 +667,18 @@ def _replay(reader, conns, in_path, out_path, topic, msgtype, total, pipeline,
         else:
             try:
                 result = pipeline.push(raw, ns)
-            except GyroSimError:
+            except Exception:               # never let one message end the replay (as the node)
                 rejected[PROCESSING_ERROR] = rejected.get(PROCESSING_ERROR, 0) + 1
                 result = None
-        if pipeline.resets != resets_seen:  # stamps went back: no order to keep across it
-            resets_seen = pipeline.resets
-            out.flush()
-            last_reading_ns = None
+        # outputs: stamped at their ODR instants, logged when their input was (as a recording
+        # of the live node would have them), so the file stays in log-time order
         if result is not None and not isinstance(result, Rejection):  # rejections: counts below
             for stamp_s, fields, (ready, sat, big) in zip(result.stamps, result.floats,
                                                           result.flags):
                 readings += 1
                 saturated += True in sat
                 large += True in big
-                if not _finite(fields):
+                if not rows_finite(fields):
                     non_finite += 1
                     continue
                 ns_out = pipeline.stamp_ns(stamp_s)
@@ -716,7 +687,7 @@ def _replay(reader, conns, in_path, out_path, topic, msgtype, total, pipeline,
                 sec, nanosec = divmod(ns_out, _NS)
                 rate, in_phase, quadrature, true_rate = fields[0], fields[1], fields[2], fields[3]
                 if False not in ready:
-                    out.add(ns_out, c_imu, imu_encoder.encode(sec, nanosec, *rate))
+                    write(c_imu, log_ns, imu_encoder.encode(sec, nanosec, *rate))
                     outputs += 1
                     if first_out is None:
                         first_out = ns_out
@@ -726,15 +697,11 @@ def _replay(reader, conns, in_path, out_path, topic, msgtype, total, pipeline,
                         sq[i] += d * d
                 else:
                     unlocked += 1
-                out.add(ns_out, c_true, vector3.encode(sec, nanosec, *true_rate))
-                out.add(ns_out, c_in_phase, vector3.encode(sec, nanosec, *in_phase))
-                out.add(ns_out, c_quad, vector3.encode(sec, nanosec, *quadrature))
-                last_reading_ns = ns_out
-        if last_reading_ns is not None:
-            out.release(min(log_ns, last_reading_ns))
+                write(c_true, log_ns, vector3.encode(sec, nanosec, *true_rate))
+                write(c_in_phase, log_ns, vector3.encode(sec, nanosec, *in_phase))
+                write(c_quad, log_ns, vector3.encode(sec, nanosec, *quadrature))
         if progress is not None and inputs % 1000 == 0:
             progress(inputs, total)
-    out.flush()
     if progress is not None:
         progress(inputs, total)
     for reason, n in pipeline.estimator.counts.items():      # the estimator's reasons

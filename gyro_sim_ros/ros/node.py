@@ -63,7 +63,7 @@ from gyro_sim_ros.errors import GyroSimError, ParameterError
 from gyro_sim_ros.physics.motion import BaseMotion
 from gyro_sim_ros.input_motion import (GravityMode, MotionEstimator, MotionLimits, Mounting,
                                        Rejection)
-from gyro_sim_ros.pipeline import MODEL_T0_NS, InputPipeline
+from gyro_sim_ros.pipeline import MODEL_T0_NS, InputPipeline, rows_finite
 from gyro_sim_ros.ros import parameters as P
 from gyro_sim_ros.ros.cdr import (ImuEncoder, Vector3StampedEncoder, decode_imu,
                                   decode_odometry, decode_twist, decode_twist_stamped)
@@ -71,7 +71,6 @@ from gyro_sim_ros.ros.diagnostics import NodeHealth, diagnostic_array
 from gyro_sim_ros.ros.throttled_log import ThrottledLog
 
 NODE_NAME = "gyro_node"
-"""Model time of the first accepted sample (1 s; stamps <= 0 count as missing)."""
 _THROTTLE_S = 5.0
 
 _INPUTS = {           # message type, CDR decoder of the serialized message (raw=True)
@@ -478,22 +477,13 @@ class GyroNode(Node):
             self._large_period += 1
             self._log.warning("large", "large beam deflection: outside the linear model")
 
-    @staticmethod
-    def _finite(fields: list) -> bool:
-        """Every value of a reading's float rows (GyroTriad.update_rows) is finite (0 * x is 0
-        unless x is NaN/Inf)."""
-        total = 0.0
-        for a, b, c in fields:
-            total += 0.0 * a + 0.0 * b + 0.0 * c
-        return total == 0.0
-
     def _publish_readings(self, stamps: list, floats: list, flags: list, held_motion) -> None:
         """Publish the readings of one update (the lists of GyroTriad.update_rows)."""
         self._last_drive_ready = flags[-1][0]
         self._last_drive_amp = floats[-1][4]
         for stamp_s, fields, (ready, saturated, large) in zip(stamps, floats, flags):
             self._count_flags(saturated, large)
-            if not self._finite(fields):
+            if not rows_finite(fields):
                 self._non_finite += 1
                 self._log.error("non_finite", "non-finite reading dropped")
                 continue
