@@ -19,13 +19,33 @@ i.e. on the input's own clock.
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Callable, NamedTuple
 
-from gyro_sim_ros.input_motion import MotionEstimator, RawSample, Rejection
+from gyro_sim_ros.input_motion import (GravityMode, MotionEstimator, MotionLimits, Mounting,
+                                       RawSample, Rejection)
 from gyro_sim_ros.physics.motion import BaseMotion
 
 #: Model time of the first sample after a start or a reset [ns].
 MODEL_T0_NS = 1_000_000_000
+
+
+def limits_from_parameters(get: Callable[[str], object]) -> MotionLimits:
+    """The estimator's limits from gyro_node's ``limits.<field>`` parameters (``get(name)``
+    returns a parameter's value: the node's own, or the declared defaults offline)."""
+    return MotionLimits(**{f.name: float(get("limits." + f.name))
+                           for f in dataclasses.fields(MotionLimits)})
+
+
+def estimator_from_parameters(get: Callable[[str], object],
+                              mounting: Mounting | None = None) -> MotionEstimator:
+    """The MotionEstimator gyro_node builds from its parameters (limits, ``input_frame_id``,
+    ``derivative_cutoff_hz``, ``assume_level_gravity``; see :func:`limits_from_parameters`)."""
+    frame = get("input_frame_id")
+    return MotionEstimator(
+        limits=limits_from_parameters(get), mounting=mounting, expected_frame_id=frame or None,
+        derivative_cutoff_hz=float(get("derivative_cutoff_hz")),
+        gravity_mode=GravityMode.from_assume_level(bool(get("assume_level_gravity"))))
 
 
 def rows_finite(fields: list) -> bool:
@@ -157,4 +177,5 @@ class InputPipeline:
         return Advance(stamps, floats, flags, model_t, held, new_triad)
 
 
-__all__ = ["Advance", "InputPipeline", "MODEL_T0_NS", "rows_finite"]
+__all__ = ["Advance", "InputPipeline", "MODEL_T0_NS", "estimator_from_parameters", "limits_from_parameters",
+           "rows_finite"]

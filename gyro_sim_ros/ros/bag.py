@@ -76,9 +76,8 @@ from typing import Callable, Iterator
 import numpy as np
 
 from gyro_sim_ros.errors import InputError, ParameterError
-from gyro_sim_ros.input_motion import (GravityMode, MotionEstimator, MotionLimits,
-                                       Rejection, quaternion_to_matrix)
-from gyro_sim_ros.pipeline import MODEL_T0_NS, InputPipeline, rows_finite
+from gyro_sim_ros.input_motion import Rejection, quaternion_to_matrix
+from gyro_sim_ros.pipeline import MODEL_T0_NS, InputPipeline, estimator_from_parameters, rows_finite
 from gyro_sim_ros.ros.cdr import (ImuEncoder, Vector3StampedEncoder, decode_imu,
                                   decode_odometry, decode_twist, decode_twist_stamped)
 
@@ -529,15 +528,7 @@ def _pipeline(config, calibration, seed: int) -> InputPipeline:
     """gyro_node's input pipeline (model time, estimator, triad: gyro_sim_ros/pipeline.py)
     with the node's default estimator limits and time thresholds."""
     from gyro_sim_ros.sensor import GyroTriad
-    limits = MotionLimits(**{f: float(_node_default("limits." + f))
-                             for f in ("max_angular_rate_rad_s", "max_angular_accel_rad_s2",
-                                       "max_speed_m_s", "max_specific_force_m_s2",
-                                       "max_gap_s", "min_spacing_s")})
-    frame = _node_default("input_frame_id")
-    estimator = MotionEstimator(
-        limits=limits, expected_frame_id=frame or None,
-        derivative_cutoff_hz=float(_node_default("derivative_cutoff_hz")),
-        gravity_mode=GravityMode.from_assume_level(bool(_node_default("assume_level_gravity"))))
+    estimator = estimator_from_parameters(_node_default)
 
     def make_triad(start_time_s: float):
         return GyroTriad(config, seed=seed, start_time_s=start_time_s, calibration=calibration)

@@ -61,9 +61,9 @@ from diagnostic_msgs.msg import DiagnosticArray
 
 from gyro_sim_ros.errors import GyroSimError, ParameterError
 from gyro_sim_ros.physics.motion import BaseMotion
-from gyro_sim_ros.input_motion import (GravityMode, MotionEstimator, MotionLimits, Mounting,
-                                       Rejection)
-from gyro_sim_ros.pipeline import MODEL_T0_NS, InputPipeline, rows_finite
+from gyro_sim_ros.input_motion import MotionLimits, Mounting, Rejection
+from gyro_sim_ros.pipeline import (MODEL_T0_NS, InputPipeline, estimator_from_parameters,
+                                   limits_from_parameters, rows_finite)
 from gyro_sim_ros.ros import parameters as P
 from gyro_sim_ros.ros.cdr import (ImuEncoder, Vector3StampedEncoder, decode_imu,
                                   decode_odometry, decode_twist, decode_twist_stamped)
@@ -80,8 +80,6 @@ _INPUTS = {           # message type, CDR decoder of the serialized message (raw
     "odometry": (Odometry, decode_odometry),
 }
 
-_LIMIT_FIELDS = ("max_angular_rate_rad_s", "max_angular_accel_rad_s2", "max_speed_m_s",
-                 "max_specific_force_m_s2", "max_gap_s", "min_spacing_s")
 
 
 def default_sensor_api():
@@ -215,19 +213,12 @@ class GyroNode(Node):
         rotation = list(self._p("mounting.rotation_xyzw"))
         lever = list(self._p("mounting.lever_arm_m"))
         self.mounting = Mounting(rotation=rotation, lever_arm_m=lever)
-        frame = self._p("input_frame_id")
-        self.estimator = MotionEstimator(
-            limits=self._limits_from({}), mounting=self.mounting,
-            expected_frame_id=frame or None,
-            derivative_cutoff_hz=float(self._p("derivative_cutoff_hz")),
-            gravity_mode=GravityMode.from_assume_level(bool(self._p("assume_level_gravity"))))
+        self.estimator = estimator_from_parameters(self._p, mounting=self.mounting)
 
     def _limits_from(self, changes: dict[str, Any]) -> MotionLimits:
-        values = {}
-        for f in _LIMIT_FIELDS:
-            name = "limits." + f
-            values[f] = float(changes[name] if name in changes else self._p(name))
-        return MotionLimits(**values)
+        """The limits with the parameter ``changes`` (name -> value) applied."""
+        return limits_from_parameters(lambda name: changes[name] if name in changes
+                                      else self._p(name))
 
     def _read_dynamic(self) -> None:
         self._frame_id = self._p("frame_id")
