@@ -80,6 +80,7 @@ class InputPipeline:
         Kept (and reset) here; its limits may be changed by the owner at any time.
     make_triad : callable
         ``make_triad(start_time_s)`` -> a triad powered on then (``GyroTriad`` or the same API).
+        A triad built ahead for model time ``MODEL_T0_NS`` can be left in :attr:`spare`.
     output_rate_hz : float
         The triad's output data rate (the skip step before any input period is known).
     max_step_s, jump_ns : float, int
@@ -100,6 +101,9 @@ class InputPipeline:
         self.on_reset = on_reset
         self.on_skip = on_skip
         self.triad = None
+        #: A triad powered on at MODEL_T0_NS, built ahead by the owner (construction takes
+        #: ~0.2 s, too long for the input path): the next (re)start takes it.
+        self.spare = None
         self.origin_ns: int | None = None
         self.last_accepted_ns: int | None = None
         self.last_model_t: float | None = None
@@ -132,6 +136,14 @@ class InputPipeline:
             self.reset(f"time jumped back by {(self.last_accepted_ns - ns) / 1e9:.3f} s")
             self.origin_ns = ns - MODEL_T0_NS
         return (ns - self.origin_ns) / 1e9
+
+    def _start_triad(self, model_t: float):
+        """The triad for a (re)start at ``model_t``: the spare if it fits (a start is always at
+        MODEL_T0_NS), else a new one; the spare is used up either way."""
+        spare, self.spare = self.spare, None
+        if spare is not None and model_t == MODEL_T0_NS / 1e9:
+            return spare
+        return self.make_triad(model_t)
 
     def stamp_ns(self, model_t: float) -> int:
         """The input-clock stamp [ns] of model time ``model_t``."""
@@ -168,7 +180,7 @@ class InputPipeline:
         motion = result.motion
         new_triad = self.triad is None
         if new_triad:
-            self.triad = self.make_triad(model_t)
+            self.triad = self._start_triad(model_t)
         held = self.held_motion
         stamps, floats, flags = self.triad.update_rows(model_t, motion)
         self.held_motion = motion

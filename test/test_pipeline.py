@@ -111,3 +111,14 @@ def test_rejected_sample_after_a_gap_skips_nothing():
     assert events == []
     r = pipeline.push(sample(), EPOCH_NS + 5001 * MS)          # the gap, now with a good sample
     assert type(r) is Advance and pipeline.skips == 1
+
+
+def test_spare_is_the_triad_of_the_next_start():
+    pipeline, triads, _ = make(jump_s=1.0)
+    spare = RecordingTriad(MODEL_T0_NS / 1e9)
+    pipeline.spare = spare
+    r = pipeline.push(sample(), EPOCH_NS)
+    assert r.new_triad and pipeline.triad is spare and pipeline.spare is None and triads == []
+    pipeline.push(sample(), EPOCH_NS - 5000 * MS)               # reset, no spare left: a new one
+    assert len(triads) == 1 and pipeline.triad is triads[0]
+    assert triads[0].start_time_s == MODEL_T0_NS / 1e9

@@ -597,7 +597,7 @@ def replay_bag(in_dir: object, out_dir: object, topic: str | None = None,
         if calibration is None:     # after the input checks: it takes a few seconds
             calibration = calibrate(config)
         pipeline = _pipeline(config, calibration, int(seed))
-        probe = pipeline.make_triad(MODEL_T0_NS / 1e9)
+        probe = pipeline.spare = pipeline.make_triad(MODEL_T0_NS / 1e9)   # also the first triad
         variance = np.asarray(probe.rate_variance_rad2_s2, dtype=float).reshape(3)
         if not np.all(np.isfinite(variance)) or np.any(variance < 0):
             raise ParameterError(f"triad rate variance is not finite/non-negative: {variance}")

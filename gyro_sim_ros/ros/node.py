@@ -126,7 +126,7 @@ class GyroNode(Node):
         self.add_post_set_parameters_callback(self._on_parameters_set)
 
         self.calibration = self._load_calibration()
-        self._new_triad_probe()
+        probe = self._new_triad_probe()
         self._warm_up()
         self._build_encoders()
 
@@ -134,6 +134,7 @@ class GyroNode(Node):
         self.pipeline = InputPipeline(self.estimator, self._make_triad, self.output_rate_hz,
                                       self._max_step_s, self._jump_ns, on_reset=self._on_reset,
                                       on_skip=self._on_skip)
+        self.pipeline.spare = probe
         self._next_aux_ns = 0
         self._next_disp_t = -math.inf
         self._capture_end_t: float | None = None
@@ -337,22 +338,16 @@ class GyroNode(Node):
         return calibration
 
     def _make_triad(self, start_time_s: float):
-        """A triad powered on at ``start_time_s``; the pre-built spare if it fits.
-
-        The first sample after start-up or a reset is always at model time
-        MODEL_T0 (1 s), so a triad for it is built in advance (construction takes
-        ~0.2 s, which would otherwise drop that much input)."""
-        spare, self._spare = getattr(self, "_spare", None), None
-        if spare is not None and start_time_s == MODEL_T0_NS / 1e9:
-            return spare
+        """A triad powered on at ``start_time_s``."""
         return self._api.GyroTriad(self.config, seed=self._seed, start_time_s=start_time_s,
                                    calibration=self.calibration)
 
     def _ensure_spare(self) -> None:
-        if getattr(self, "_spare", None) is None:
-            self._spare = self._api.GyroTriad(self.config, seed=self._seed,
-                                              start_time_s=MODEL_T0_NS / 1e9,
-                                              calibration=self.calibration)
+        """The first sample after start-up or a reset is always at model time MODEL_T0 (1 s),
+        so the pipeline's triad for it is built in advance (construction takes ~0.2 s, which
+        would otherwise drop that much input)."""
+        if self.pipeline.spare is None:
+            self.pipeline.spare = self._make_triad(MODEL_T0_NS / 1e9)
 
     def _warm_up(self) -> None:
         """One update of a throw-away triad: the numba kernels are compiled (~25 s once per
@@ -364,10 +359,10 @@ class GyroNode(Node):
         triad.update(1e-3, BaseMotion())
         self.get_logger().info(f"sensor kernels ready in {time.perf_counter() - start:.2f} s")
 
-    def _new_triad_probe(self) -> None:
-        """Build the spare triad at start-up; it also gives the static properties."""
-        self._ensure_spare()
-        probe = self._spare
+    def _new_triad_probe(self):
+        """The first triad, built at start-up (the pipeline's spare): it also gives the static
+        properties."""
+        probe = self._make_triad(MODEL_T0_NS / 1e9)
         self.output_rate_hz = float(probe.output_rate_hz)
         variance = np.asarray(probe.rate_variance_rad2_s2, dtype=float).reshape(3)
         if not np.all(np.isfinite(variance)) or np.any(variance < 0):
@@ -375,6 +370,7 @@ class GyroNode(Node):
         self.rate_covariance = np.diag(variance)
         self._rate_cov9 = np.ascontiguousarray(self.rate_covariance.reshape(9), dtype=np.float64)
         self._odr_half_ns = int(round(0.5e9 / self.output_rate_hz))
+        return probe
 
     # ------------------------------------------------------------------ #
     # Input
