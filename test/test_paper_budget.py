@@ -66,3 +66,23 @@ def test_budget_run_through_the_chain(tmp_path):
     written = write_budget(list(lines.values()), "table3", ENVELOPES["aerospace"], tmp_path)
     assert written["png"].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "deg/s" in written["text"] and not any(math.isnan(line.error_rad_s) for line in lines.values())
+
+
+def test_the_paper_output_holds_both_devices_budgets_and_the_doc_shows_them():
+    """``gyro-sim paper`` budgets the default sensor and the paper's open-loop device in each envelope.
+
+    The committed output (docs/paper) has their files and PAPER_REPRODUCTION.md embeds every one.
+    """
+    from pathlib import Path
+
+    from gyro_sim_ros.paper.report import BUDGET_PRESETS
+    assert set(BUDGET_PRESETS) == {"table3", "paper_open_loop"}
+    docs = Path(__file__).resolve().parents[1] / "docs"
+    text = (docs / "PAPER_REPRODUCTION.md").read_text()
+    for preset in BUDGET_PRESETS:
+        for envelope in ENVELOPES:
+            stem = f"budget_{preset}_{envelope}"
+            for suffix in (".csv", ".md", ".png"):
+                assert (docs / "paper" / (stem + suffix)).is_file(), stem + suffix
+            assert f"paper/{stem}.png" in text
+            assert (docs / "paper" / f"{stem}.md").read_text().strip().splitlines()[-1] in text

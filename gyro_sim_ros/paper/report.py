@@ -1,7 +1,7 @@
 """``gyro-sim paper --out DIR``: every reproduction artefact, with a progress bar.
 
 Writes Figs. 3-13 (PNG + CSV), key_numbers.{csv,md}, the error budgets of the default
-preset in both envelopes, the sensitivity table and heat map, and claims.{csv,md}.
+preset and of the paper's open-loop device in both envelopes, the sensitivity table and heat map, and claims.{csv,md}.
 """
 
 from __future__ import annotations
@@ -25,6 +25,7 @@ from gyro_sim_ros.physics.parameters import TABLE1
 from gyro_sim_ros.sensor.config import SensorConfig
 
 BUDGET_PRESET = "table3"
+BUDGET_PRESETS = (BUDGET_PRESET, "paper_open_loop")    # the default sensor, the paper's device
 
 
 def _progress(total: int):
@@ -39,7 +40,7 @@ def write_paper(out_dir: Path) -> dict:
     out_dir.mkdir(parents=True, exist_ok=True)
     results = claim_checks.Results()
     paths = []
-    bar = _progress(3 + len(FIGURES) + len(ENVELOPES))
+    bar = _progress(3 + len(FIGURES) + len(BUDGET_PRESETS) * len(ENVELOPES))
     with bar:
         bar.set_postfix_str("Figs. 3-5")
         figures = write_figures_3_5(TABLE1, out_dir)
@@ -53,13 +54,14 @@ def write_paper(out_dir: Path) -> dict:
             paths += list(write_response_figure(data, out_dir).values())
             results.key_numbers += figure_key_numbers(data)
             bar.update()
-        for name, envelope in ENVELOPES.items():
-            bar.set_postfix_str(f"budget {name}")
-            lines = error_budget(BUDGET_PRESET, envelope)
-            results.budgets[(BUDGET_PRESET, name)] = lines
-            written = write_budget(lines, BUDGET_PRESET, envelope, out_dir)
-            paths += [written["csv"], written["md"], written["png"]]
-            bar.update()
+        for preset in BUDGET_PRESETS:
+            for name, envelope in ENVELOPES.items():
+                bar.set_postfix_str(f"budget {preset} {name}")
+                lines = error_budget(preset, envelope)
+                results.budgets[(preset, name)] = lines
+                written = write_budget(lines, preset, envelope, out_dir)
+                paths += [written["csv"], written["md"], written["png"]]
+                bar.update()
         bar.set_postfix_str("sensitivity")
         results.sensitivity = sensitivity_table(OperatingPoint.from_sensor(SensorConfig.preset(BUDGET_PRESET)))
         paths += _write_sensitivity(results.sensitivity, out_dir)
