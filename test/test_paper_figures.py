@@ -85,3 +85,20 @@ def test_response_figure_files_in_panel_layout(tmp_path):
     assert header[0] == "t"
     assert {f"u{d}[{v}|dV2/dt = 50 m/s^2]" for d in (2, 3) for v in ("printed", "corrected", "corrected_q")} \
         == set(header[1:])
+
+
+def test_the_printed_envelope_gap_bounds_the_end_peak_difference():
+    """Fig. 9: the printed Eq. (17) has w1' twice; its envelope stays within 1 % of the corrected one.
+
+    The legend states the gap (the printed curve lies under the corrected one); the gap is the
+    largest envelope difference, so it bounds the difference of the end-of-window peaks too.
+    """
+    from gyro_sim_ros.paper.response_figures import envelope_gap
+    data = simulate_figure(figure(9))
+    gap = envelope_gap(data, "printed")
+    label = data.fig.cases[0].label
+    printed, corrected = (period_peaks(data.u2_m[(v, label)]) for v in ("printed", "corrected"))
+    end_gap = abs(printed[-1] - corrected[-1]) / corrected.max()
+    assert 1e-4 < gap < 0.01
+    assert end_gap <= gap + 1e-15
+    assert envelope_gap(data, "corrected") == 0.0
