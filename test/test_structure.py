@@ -14,11 +14,6 @@ from pathlib import Path
 PACKAGE = "gyro_sim_ros"
 ROOT = Path(__file__).resolve().parents[1] / PACKAGE
 
-# Known leaks of layers whose i10 branches are not merged yet: (importing module, imported module, name).
-# The lead empties this list when they are in; nothing may be added for the physics layer.
-KNOWN_PRIVATE_IMPORTS: set[tuple[str, str, str]] = set()
-KNOWN_CYCLES: set[frozenset[str]] = set()
-
 
 def module_name(path: Path) -> str:
     parts = path.relative_to(ROOT.parent).with_suffix("").parts
@@ -112,23 +107,13 @@ def test_the_checker_sees_cycles_and_leaks():
 def test_no_import_cycles():
     graph, _ = import_graph()
     assert "gyro_sim_ros.physics.engine" in graph and len(graph) > 30
-    found = [component for component in cycles(graph) if frozenset(component) not in KNOWN_CYCLES]
+    found = cycles(graph)
     assert not found, f"import cycles: {found}"
 
 
 def test_no_underscored_names_imported_across_modules():
     _, private = import_graph()
-    leaks = sorted(private - KNOWN_PRIVATE_IMPORTS)
-    assert not leaks, f"underscored names imported from another module: {leaks}"
-    physics = sorted(item for item in private if ".physics." in item[0] or ".physics." in item[1])
-    assert not physics, f"physics names must be public or in an underscored module: {physics}"
-
-
-def test_known_leaks_are_still_there():
-    """An entry of the allow-list that is gone must be removed from it (the list only shrinks)."""
-    graph, private = import_graph()
-    assert not sorted(KNOWN_PRIVATE_IMPORTS - private), "remove fixed entries from KNOWN_PRIVATE_IMPORTS"
-    assert not [c for c in KNOWN_CYCLES if sorted(c) not in cycles(graph)], "remove fixed entries from KNOWN_CYCLES"
+    assert not private, f"underscored names imported from another module: {sorted(private)}"
 
 
 def test_readme_layout_table_matches_the_tree():
