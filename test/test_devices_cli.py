@@ -54,3 +54,29 @@ def test_device_characterize_compares_with_the_file(capsys, monkeypatch):
     monkeypatch.setattr(measure, "measure_figures", lambda config, **kwargs: low)
     code, out, err = run(["device", "characterize", "automotive"], capsys)
     assert code == 1 and "NOT MET" in out
+
+
+def _imu_bytes(bag) -> list[bytes]:
+    from rosbags.rosbag2 import Reader
+    with Reader(bag) as reader:
+        conns = [c for c in reader.connections if c.topic == "/imu/data_raw"]
+        return [data for _, _, data in reader.messages(connections=conns)]
+
+
+@pytest.mark.slow
+def test_bag_record_takes_a_device_file(tmp_path, capsys):
+    """``bag record --device``: its outputs are the device's, those ``bag replay --device`` makes of its input."""
+    rec = tmp_path / "rec"
+    args = ["bag", "record", "yaw_at_speed", "--duration", "0.4", "--out", str(rec)]
+    code, out, err = run(args + ["--device", "tactical"], capsys)
+    assert code == 0, err
+    code, out, err = run(["bag", "replay", str(rec), "--out", str(tmp_path / "rep"), "--device", "tactical",
+                          "--topic", "/base_motion"], capsys)
+    assert code == 0, err
+    recorded, replayed = _imu_bytes(rec), _imu_bytes(tmp_path / "rep")
+    assert len(recorded) > 100 and recorded == replayed
+    code, out, err = run(args[:-1] + [str(tmp_path / "table3")], capsys)
+    assert code == 0, err
+    assert _imu_bytes(tmp_path / "table3") != recorded
+    code, out, err = run(args[:-1] + [str(tmp_path / "bad"), "--device", str(tmp_path / "nope.yaml")], capsys)
+    assert code == 2 and "nope.yaml" in err

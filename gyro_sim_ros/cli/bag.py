@@ -36,12 +36,14 @@ def _interrupted(out: str) -> int:
 def cmd_bag_record(args: argparse.Namespace) -> int:
     """Record a scenario, its truth and the emulated gyro's outputs as one bag."""
     from gyro_sim_ros.bag import record_scenario_bag
+    device = device_of(args)
     try:
         with progress_bar("record", "msg") as update:
             summary = record_scenario_bag(args.scenario, args.out, duration_s=args.duration,
                                           seed=args.seed, message_type=args.message_type,
                                           compression=args.compression, preset=args.preset,
-                                          progress=update, scenario_seed=args.scenario_seed)
+                                          progress=update, scenario_seed=args.scenario_seed,
+                                          config=None if device is None else device.sensor)
     except KeyboardInterrupt:
         return _interrupted(args.out)
     _print_summary(summary)
@@ -111,7 +113,7 @@ def _register_record(actions: argparse._SubParsersAction) -> None:
                                          "publishes for it (/imu/data_raw, /gyro/true_rate, "
                                          "/gyro/in_phase, /gyro/quadrature), faster than real "
                                          "time. Ctrl-C / SIGTERM finalize the bag so far.")
-    rec.add_argument("scenario", help="scenario name (gyro-sim scenario list)")
+    rec.add_argument("scenario", help="scenario name (gyro-sim scenario list) or a scenario YAML file")
     rec.add_argument("--out", required=True, help="bag folder to create (new or empty)")
     rec.add_argument("--duration", type=positive_float, default=None,
                      help="length [s] (default: the scenario's)")
@@ -122,6 +124,7 @@ def _register_record(actions: argparse._SubParsersAction) -> None:
                      help="base-motion message type (default twist_stamped)")
     _add_compression(rec)
     add_sensor_preset(rec)
+    add_device_argument(rec)
     rec.set_defaults(handler=cmd_bag_record)
 
 
