@@ -65,14 +65,18 @@ def _imu_bytes(bag) -> list[bytes]:
 
 @pytest.mark.slow
 def test_bag_record_takes_a_device_file(tmp_path, capsys):
-    """``bag record --device``: its outputs are the device's, those ``bag replay --device`` makes of its input."""
+    """``bag record --device``: its outputs are the device's, those ``bag replay --device`` makes of its input.
+
+    The replay picks the recorded base motion by itself (the bag's outputs are not input candidates).
+    """
     rec = tmp_path / "rec"
     args = ["bag", "record", "yaw_at_speed", "--duration", "0.4", "--out", str(rec)]
     code, out, err = run(args + ["--device", "tactical"], capsys)
     assert code == 0, err
-    code, out, err = run(["bag", "replay", str(rec), "--out", str(tmp_path / "rep"), "--device", "tactical",
-                          "--topic", "/base_motion"], capsys)
+    # no --topic: the recorded /imu/data_raw is the emulator's output (the bag has /gyro/true_rate), not an input
+    code, out, err = run(["bag", "replay", str(rec), "--out", str(tmp_path / "rep"), "--device", "tactical"], capsys)
     assert code == 0, err
+    assert "/base_motion" in out
     recorded, replayed = _imu_bytes(rec), _imu_bytes(tmp_path / "rep")
     assert len(recorded) > 100 and recorded == replayed
     code, out, err = run(args[:-1] + [str(tmp_path / "table3")], capsys)

@@ -269,8 +269,10 @@ def _only_topic(reader, supported: dict, path: Path, kinds: str, listing: str) -
 
 
 def select_topic(reader, topic: str | None, path: Path,
-                 types: Collection[str]) -> tuple[str, str, list]:
+                 types: Collection[str], not_chosen: Collection[str] = ()) -> tuple[str, str, list]:
     """Find the input topic of a bag: ``topic``, or the bag's only topic of one of ``types``.
+
+    Topics in ``not_chosen`` are never picked automatically (they may still be named).
 
     Returns
     -------
@@ -287,7 +289,8 @@ def select_topic(reader, topic: str | None, path: Path,
     listing = ", ".join(f"{t} ({'/'.join(sorted(m))})" for t, m in sorted(supported.items()))
     kinds = ", ".join(types)
     if topic is None:
-        topic = _only_topic(reader, supported, path, kinds, listing)
+        candidates = {t: m for t, m in supported.items() if t not in not_chosen}
+        topic = _only_topic(reader, candidates or supported, path, kinds, listing)
     else:
         _check_named_topic(reader, topic, supported, path, kinds, listing)
     found = supported[topic]

@@ -168,7 +168,10 @@ class ReplayInput:
     @classmethod
     def resolve(cls, reader, path: Path, topic: str | None,
                 copy_others: bool = False) -> ReplayInput:
-        topic, msgtype, conns = select_topic(reader, topic, path, INPUT_TYPES)
+        # a bag with the emulator's outputs (e.g. from bag record): its /imu/data_raw is one of them
+        emulated = TRUE_RATE_TOPIC in {c.topic for c in reader.connections}
+        topic, msgtype, conns = select_topic(reader, topic, path, INPUT_TYPES,
+                                             not_chosen=OUTPUT_TOPICS if emulated else ())
         ids = {c.id for c in conns}
         others = [c for c in reader.connections
                   if copy_others and c.id not in ids and c.topic not in OUTPUT_TOPICS]
