@@ -3,9 +3,9 @@
 The nominal ``table3`` device with its drive and sense quality factors set to ``--q``
 (default 1200), the nominal calibration, fed 1 kHz changing motion: CPU microseconds per
 ``GyroTriad.update_rows`` call after the drive has locked, and the share of sub-steps a
-fleet of that one device ran outside the batched kernel (``GyroFleet.unbatched_substeps``).
-Near-resonant steps ran in the numpy engine (~1 ms each) before the compiled exprel branch
-(``physics/_exprel_kernel.py``); docs/PERFORMANCE.md has the figures. The load
+fleet of that one device ran outside the batched kernel (``GyroFleet.unbatched_substeps``):
+near-resonant steps run in the compiled exprel branch (``physics/_exprel_kernel.py``), so it
+should be 0; docs/PERFORMANCE.md has the figures. The load
 (``os.getloadavg``) is printed with them: on a shared machine they are pessimistic.
 
 Run: ``PYTHONPATH=$PWD .venv/bin/python benchmarks/bench_near_resonant.py [--q 1200] [--steps 2000]``

@@ -2,7 +2,7 @@
 
 No rclpy and no running ROS system: bags are written and read with the ``rosbags``
 library (the node's parameter defaults come from ``ros/parameters.py`` and the CDR
-codecs from ``ros/cdr.py``, which need only the pip-installed message packages).
+codecs from ``ros/cdr/``, which need only the pip-installed message packages).
 Reference: docs/BAGS.md.
 
 One job per module:
