@@ -88,7 +88,7 @@ def test_warmup_after_make_install_loads_everything(venv_bin):
     """
     r = _gyro_sim(venv_bin, 'warmup')
     assert r.returncode == 0, r.stdout + r.stderr
-    assert f'numba kernels: 0 compiled, {len(warmup.ENTRY_KERNELS)} loaded from the cache' in r.stdout, r.stdout
+    assert f'numba kernels: 0 compiled, {len(warmup.WARMED_KERNELS)} loaded from the cache' in r.stdout, r.stdout
     assert f'cache: {INSTALLED / "physics" / "__pycache__"}, {INSTALLED / "sensor" / "__pycache__"}' in r.stdout
 
 
@@ -150,3 +150,63 @@ def test_the_warm_up_covers_every_kernel_path_of_the_input(venv_python, tmp_path
     new_signatures, counts = r.stdout.splitlines()[-2:]
     assert counts == 'skips 1 resets 1', r.stdout
     assert new_signatures == '{}', f'kernels first used after the warm-up: {new_signatures}'
+
+
+# Run by the installed package, as a `population replay` worker runs: sampled devices (other
+# configurations than the warm-up's) in a GyroFleet behind gyro_node's pipeline, with jittery and
+# dropped input. Prints the fleet kernel module's signatures taken after the warm-up's fleet, and
+# what this process compiled (numba's cache misses) in every kernel module.
+FLEET_PATHS = """
+import importlib, math, random, sys
+from gyro_sim_ros.bag.replay import pipeline_of
+from gyro_sim_ros.motion_input import RawSample
+from gyro_sim_ros.physics.backend import cached_dispatchers
+from gyro_sim_ros.pipeline import MODEL_T0_NS
+from gyro_sim_ros.population.sampling import sample_device
+from gyro_sim_ros.population.tolerances import load_tolerances
+from gyro_sim_ros.sensor import SensorConfig
+from gyro_sim_ros.sensor.calibration import cached_calibration
+from gyro_sim_ros.sensor.fleet import GyroFleet, nominal_calibration
+from gyro_sim_ros.sensor.warmup import KERNEL_MODULES, exercise_fleet
+
+def dispatchers():
+    return [d for m in KERNEL_MODULES for d in cached_dispatchers(vars(importlib.import_module(m)))]
+
+def signatures():
+    return {d.py_func.__name__: len(d.signatures) for d in dispatchers()}
+
+nominal = SensorConfig()
+calibration = cached_calibration(nominal, sys.argv[1]).calibration
+exercise_fleet(nominal, calibration)
+before = signatures()
+tolerances = load_tolerances('surface_micromachined', nominal)
+configs = [sample_device(tolerances, nominal, 3, i)[0] for i in range(3)]
+make = lambda t: GyroFleet.build(configs, [5, 6, 7], t, [nominal_calibration(calibration, c) for c in configs])
+pipeline = pipeline_of(make, nominal.electronics.output_rate_hz)
+rng = random.Random(2)
+t0 = 1000 * 10**9
+for k in range(300):
+    if rng.random() < 0.1:
+        continue                                       # dropped input
+    w = 0.3 + 0.2 * math.sin(k * 1e-2)
+    ns = t0 + k * 10**6 + rng.randrange(-300_000, 300_000)
+    pipeline.push(RawSample(ns / 1e9, (0.1, -w, w), (0.0, 0.0, 0.0), frame_id='base_link'), ns)
+after = signatures()
+print({name: (before[name], n) for name, n in after.items() if n != before[name]})
+print('compiled', sum(sum(d.stats.cache_misses.values()) for d in dispatchers()))
+"""
+
+
+@pytest.mark.slow
+def test_the_warm_up_covers_the_fleet_of_population_replay(venv_python, tmp_path):
+    """After `make install` a population's fleet compiles nothing: warm_up loaded the fleet kernel.
+
+    Before, `gyro-sim warmup` left `fleet_kernels` out and the first `population replay` of an
+    install (and each Dask worker of a fresh cache) compiled it for 1-2 min.
+    """
+    r = subprocess.run([str(venv_python), '-c', FLEET_PATHS, str(tmp_path / 'calibration.pkl')],
+                       cwd=tmp_path, env=make_ros_env(), capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stdout + r.stderr
+    new_signatures, compiled = r.stdout.splitlines()[-2:]
+    assert new_signatures == '{}', f'kernels first used after the fleet warm-up: {new_signatures}'
+    assert compiled == 'compiled 0', f'{compiled}: run `make install` (it runs `gyro-sim warmup`)'

@@ -11,8 +11,10 @@ a reinstall makes it stale (numba then compiles again and overwrites it).
 :func:`warm_up` runs what ``gyro_node`` runs at start-up (the virtual rate-table calibration and
 :func:`exercise_triad`, with the same argument types), so afterwards the node's first start finds
 every kernel it calls in the cache, and the node's start-up (``exercise_triad`` again) loads them
-all before the first input. ``gyro-sim warmup`` runs it; ``make install`` does that
-after installing, and colcon users run it once after ``colcon build`` (docs/PACKAGING.md).
+all before the first input. It also steps a small :class:`~gyro_sim_ros.sensor.fleet.GyroFleet`
+(:func:`exercise_fleet`), so the first ``population replay`` of an install and its Dask workers
+load the fleet kernel instead of compiling it (1-2 min). ``gyro-sim warmup`` runs it; ``make
+install`` does that after installing, and colcon users run it once after ``colcon build`` (docs/PACKAGING.md).
 :func:`kernel_cache_status` tells, without compiling anything, whether the cache holds them
 (the node says so, with a time estimate, before it starts compiling or calibrating).
 """
@@ -27,9 +29,11 @@ from gyro_sim_ros.physics.backend import cached_dispatchers, default_backend
 from gyro_sim_ros.physics.motion import BaseMotion
 from gyro_sim_ros.sensor.calibration import calibrate
 from gyro_sim_ros.sensor.config import SensorConfig
+from gyro_sim_ros.sensor.fleet import GyroFleet
 from gyro_sim_ros.sensor.triad import GyroTriad
 
-KERNEL_MODULES = ("gyro_sim_ros.physics.kernels", "gyro_sim_ros.sensor.kernels")
+KERNEL_MODULES = ("gyro_sim_ros.physics.kernels", "gyro_sim_ros.sensor.kernels",
+                  "gyro_sim_ros.sensor.fleet_kernels")
 """The modules whose ``cache=True`` kernels :func:`warm_up` compiles."""
 
 ENTRY_KERNELS = ("gyro_sim_ros.sensor.kernels.chain_substep", "gyro_sim_ros.sensor.kernels.triad_substep")
@@ -37,6 +41,9 @@ ENTRY_KERNELS = ("gyro_sim_ros.sensor.kernels.chain_substep", "gyro_sim_ros.sens
 
 Near-resonant sub-steps run inside them too (the engine's exprel branch), so no input reaches
 the engine's stand-alone kernels (:func:`exercise_triad` checks the paths)."""
+
+WARMED_KERNELS = ENTRY_KERNELS + ("gyro_sim_ros.sensor.fleet_kernels.fleet_substep",)
+"""The entry kernels :func:`warm_up` compiles or loads: the node's and the fleet's (``population replay``)."""
 
 # Start-up estimates on a 2-core VM (measured with `gyro-sim warmup`, see docs/PACKAGING.md): compiling
 # both kernel modules, loading them from the cache, and the rate-table calibration itself.
@@ -135,11 +142,26 @@ def exercise_triad(triad) -> None:
     triad.update_rows(2e-3 + 1e-9, motion)
 
 
+def exercise_fleet(config: SensorConfig, calibration) -> None:
+    """Step a two-device :class:`~gyro_sim_ros.sensor.fleet.GyroFleet` through :func:`exercise_triad`'s paths.
+
+    Its numba path is ``fleet_kernels.fleet_substep`` (one call per sub-step for the fleet). The
+    kernel's signatures depend on the argument types only, so two copies of one device compile
+    what any population's devices call.
+    """
+    fleet = GyroFleet.build([config, config], [0, 1], 0.0, [calibration, calibration])
+    motion = BaseMotion()
+    fleet.update_rows(1e-3, motion)
+    fleet.update_rows(2e-3, motion)
+    fleet.update_rows(2e-3 + 1e-9, motion)
+
+
 def warm_up(config: SensorConfig | None = None) -> KernelCacheReport:
-    """Compile (or load) every kernel the node uses, into numba's cache of this installation.
+    """Compile (or load) every kernel the node and the fleet use, into numba's cache of this installation.
 
     Runs what ``gyro_node`` does at start-up: :func:`~gyro_sim_ros.sensor.calibration.calibrate`
-    on ``config`` (default: the ``table3`` preset, the node's default) and one update of a triad.
+    on ``config`` (default: the ``table3`` preset, the node's default) and one update of a triad;
+    then :func:`exercise_fleet`.
     The kernels' argument types do not depend on the configuration's values, so any valid
     configuration compiles the same overloads.
     """
@@ -148,6 +170,7 @@ def warm_up(config: SensorConfig | None = None) -> KernelCacheReport:
     config = SensorConfig.preset("table3") if config is None else config
     calibration = calibrate(config, use_cache=False)
     exercise_triad(GyroTriad(config, seed=0, start_time_s=0.0, calibration=calibration))
+    exercise_fleet(config, calibration)
     if backend != "numba":
         return KernelCacheReport(backend, 0, 0, (), time.perf_counter() - start)
     compiled = loaded = 0
@@ -161,5 +184,6 @@ def warm_up(config: SensorConfig | None = None) -> KernelCacheReport:
                              time.perf_counter() - start)
 
 
-__all__ = ["ENTRY_KERNELS", "KERNEL_MODULES", "KernelCacheReport", "exercise_triad", "kernel_cache_status",
+__all__ = ["ENTRY_KERNELS", "KERNEL_MODULES", "WARMED_KERNELS", "KernelCacheReport", "exercise_fleet",
+           "exercise_triad", "kernel_cache_status",
            "notice_for", "startup_notice", "warm_up"]
