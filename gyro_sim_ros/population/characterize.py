@@ -87,6 +87,22 @@ class Protocol:
         return cls(sweep_freqs_hz=(2.0, 50.0, 100.0, 150.0, 300.0), step_settle_s=0.2)
 
 
+def factory_calibration(config: SensorConfig, backend: str | None = None) -> Calibration:
+    """Return the device's own calibration: the single-device virtual rate table of ``config``.
+
+    :func:`~gyro_sim_ros.sensor.calibration.calibrate`, not cached (each device is calibrated
+    once; 9 points over +-range, settled 12 sense time constants each). What a per-unit
+    calibrated product ships with; ``population characterize``'s ``factory`` figures and
+    ``population replay --calibration factory`` use it.
+
+    Raises
+    ------
+    CalibrationError
+        When the device's drive does not lock on the rate table.
+    """
+    return calibrate(config, use_cache=False, backend=backend)
+
+
 def calibration_figures(own: Calibration, applied: Calibration) -> dict[str, float]:
     """Scale-factor error [%], zero-rate output [deg/s] and quadrature [deg/s] of a device under ``applied``.
 
@@ -150,7 +166,7 @@ def device_figures(config: SensorConfig, nominal_calibration: Calibration, proto
     """
     protocol = protocol or Protocol()
     timing = settling_times(config)
-    own = calibrate(config, use_cache=False, backend=backend)
+    own = factory_calibration(config, backend)
     records = sweep_records(config, protocol, timing["sweep_settle_s"], backend)
     step_config = config
     if protocol.ideal_adc_steps:
@@ -197,5 +213,6 @@ def characterize_rows(tolerances: ToleranceSet, nominal: SensorConfig, seed: int
     return rows
 
 
-__all__ = ["MODES", "DEVICE_COLUMNS", "MODE_COLUMNS", "figure_columns", "Protocol", "calibration_figures",
+__all__ = ["MODES", "DEVICE_COLUMNS", "MODE_COLUMNS", "figure_columns", "Protocol", "factory_calibration",
+           "calibration_figures",
            "bandwidth_hz", "sweep_records", "device_figures", "characterize_rows"]

@@ -9,9 +9,13 @@ sub-step for the chunk. Per device the error statistics of
 devices 0..K-1 with ``bag replay``'s writer (the single-device path).
 
 Per device i of seed S: its configuration from ``sample_device(tolerances, nominal, S, i)``,
-its noise seed from ``SeedSequence([S, i, 1])`` (:func:`device_noise_seed`), and the nominal
-device's calibration applied to it (``nominal_calibration``: what a user who skips per-unit
-calibration gets). Nothing depends on the chunk, the worker or the timing.
+its noise seed from ``SeedSequence([S, i, 1])`` (:func:`device_noise_seed`), and its
+calibration (:data:`CALIBRATIONS`): ``nominal`` (the default) applies the nominal device's
+(``nominal_calibration``: what a user who skips per-unit calibration gets), ``factory``
+calibrates the device on its own virtual rate table (``characterize.factory_calibration``,
+as ``population characterize``'s factory figures; a device whose drive does not lock there
+keeps the nominal one, and its row says so). Nothing depends on the chunk, the worker or
+the timing.
 """
 
 from __future__ import annotations
@@ -21,13 +25,16 @@ import hashlib
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
 from gyro_sim_ros.bag._rosbag2 import bag_reader, messages
 from gyro_sim_ros.bag.replay import ReplayInput, advance_input, pipeline_of, replay_bag
 from gyro_sim_ros.bag.summary import ReplayTally
+from gyro_sim_ros.errors import InputError
 from gyro_sim_ros.pipeline import MODEL_T0_NS
+from gyro_sim_ros.population.characterize import factory_calibration
 from gyro_sim_ros.population.commands import population_identity
 from gyro_sim_ros.population.replay_plots import plot_replay
 from gyro_sim_ros.population.replay_stats import ErrorStatistics
@@ -35,10 +42,15 @@ from gyro_sim_ros.population.runner import DEFAULT_CHUNK_SIZE, run_population
 from gyro_sim_ros.population.sampling import closed_form_figures, sample_device
 from gyro_sim_ros.population.tables import summary_rows, write_rows
 from gyro_sim_ros.population.tolerances import ToleranceSet
-from gyro_sim_ros.sensor.calibration import Calibration
+from gyro_sim_ros.sensor.calibration import Calibration, CalibrationError
 from gyro_sim_ros.sensor.config import SensorConfig
 from gyro_sim_ros.sensor.fleet import GyroFleet, nominal_calibration
 from gyro_sim_ros.sensor.readings import LargeDeflectionWarning
+
+CALIBRATIONS = ("nominal", "factory")
+"""``--calibration`` choices: the nominal device's calibration on every device, or each its own."""
+FACTORY_FAILED = "nominal (factory: drive did not lock)"
+"""A device's ``calibration`` column when ``factory`` could not calibrate it."""
 
 NOISE_STREAM = 1
 """Third entropy word of a device's noise seed (its sampling uses [seed, index])."""
@@ -47,6 +59,15 @@ NOISE_STREAM = 1
 def device_noise_seed(seed: int, index: int) -> int:
     """Return the triad noise seed of device ``index`` of population ``seed`` (64 bits of SeedSequence)."""
     return int(np.random.SeedSequence([seed, index, NOISE_STREAM]).generate_state(1, np.uint64)[0])
+
+
+class ReplayDevice(NamedTuple):
+    """One device of a replay: what its triad is built from, and its ``calibration`` column."""
+
+    config: SensorConfig
+    calibration: Calibration
+    noise_seed: int
+    calibration_used: str
 
 
 @dataclass(frozen=True)
@@ -60,17 +81,25 @@ class ReplayJob:
     calibration: Calibration          # the nominal device's
     seed: int
     backend: str | None = None
+    calibration_mode: str = "nominal"   # one of CALIBRATIONS
 
-    def device(self, index: int) -> tuple[SensorConfig, Calibration, int]:
-        """Return device ``index``'s (config, calibration, noise seed)."""
+    def device(self, index: int) -> ReplayDevice:
+        """Return device ``index``: its config, calibration, noise seed and the calibration used."""
         config = sample_device(self.tolerances, self.nominal, self.seed, index)[0]
-        return config, nominal_calibration(self.calibration, config), device_noise_seed(self.seed, index)
+        calibration, used = nominal_calibration(self.calibration, config), "nominal"
+        if self.calibration_mode == "factory":
+            try:
+                calibration, used = factory_calibration(config, self.backend), "factory"
+            except CalibrationError:
+                used = FACTORY_FAILED
+        return ReplayDevice(config, calibration, device_noise_seed(self.seed, index), used)
 
 
 def replay_rows(job: ReplayJob, indices: range) -> list[dict]:
     """Replay the bag through the devices ``indices`` as one fleet; one row of figures per device."""
     devices = [job.device(i) for i in indices]
     configs = [d[0] for d in devices]
+    used = [d.calibration_used for d in devices]
 
     def make_fleet(start_time_s: float) -> GyroFleet:
         return GyroFleet.build(configs, [d[2] for d in devices], start_time_s, [d[1] for d in devices],
@@ -87,9 +116,9 @@ def replay_rows(job: ReplayJob, indices: range) -> list[dict]:
             if advance is not None:
                 statistics.add(advance.stamps, advance.floats, advance.flags)
     rejected = sum(tally.rejected.values()) + sum(pipeline.estimator.counts.values())
-    return [{"index": i, **closed_form_figures(config), **row, "inputs": tally.inputs, "rejected_inputs": rejected,
-             "resets": pipeline.resets}
-            for i, config, row in zip(indices, configs, statistics.rows(), strict=True)]
+    return [{"index": i, **closed_form_figures(config), "calibration": mode, **row, "inputs": tally.inputs,
+             "rejected_inputs": rejected, "resets": pipeline.resets}
+            for i, config, mode, row in zip(indices, configs, used, statistics.rows(), strict=True)]
 
 
 def bag_identity(path: Path) -> str:
@@ -100,10 +129,13 @@ def bag_identity(path: Path) -> str:
 def replay_population(bag: Path, tolerances: ToleranceSet, nominal: SensorConfig, n_devices: int, seed: int,
                       out_dir: Path, *, topic: str | None = None, bags: int = 0, workers: int = 0,
                       scheduler: str | None = None, chunk_size: int = DEFAULT_CHUNK_SIZE, progress: bool = False,
-                      calibration: Calibration | None = None, backend: str | None = None) -> list[dict]:
+                      calibration: Calibration | None = None, backend: str | None = None,
+                      calibration_mode: str = "nominal") -> list[dict]:
     """Replay ``bag`` through ``n_devices`` devices; write ``OUT/replay.csv``, its summary, PNGs, bags.
 
     The input topic is resolved (and the bag checked) here, before any device runs.
+    ``calibration``: the nominal device's (default: calibrated here); ``calibration_mode``: one
+    of :data:`CALIBRATIONS` (module docstring), recorded in the rows, the summary and ``run.json``.
 
     Returns
     -------
@@ -116,18 +148,21 @@ def replay_population(bag: Path, tolerances: ToleranceSet, nominal: SensorConfig
         An unreadable bag, no or an ambiguous input topic, an ``--out`` holding another run.
     """
     from gyro_sim_ros.sensor.calibration import calibrate
+    if calibration_mode not in CALIBRATIONS:
+        raise InputError(f"calibration must be one of {', '.join(CALIBRATIONS)}, got {calibration_mode!r}")
     out_dir, bag = Path(out_dir), Path(bag)
     with bag_reader(bag) as reader:
         topic = ReplayInput.resolve(reader, bag, topic).topic
     if calibration is None:
         calibration = calibrate(nominal)
-    job = ReplayJob(str(bag.resolve()), topic, tolerances, nominal, calibration, seed, backend)
+    job = ReplayJob(str(bag.resolve()), topic, tolerances, nominal, calibration, seed, backend, calibration_mode)
     identity = {**population_identity("replay", tolerances, nominal, seed), "bag_sha256": bag_identity(bag),
-                "topic": topic, "calibration": "nominal"}
+                "topic": topic, "calibration": calibration_mode}
     rows = run_population(functools.partial(replay_rows, job), n_devices, out_dir, "replay", identity,
                           chunk_size=chunk_size, workers=workers, scheduler=scheduler, progress=progress)
     write_rows(out_dir / "replay.csv", rows)
-    write_rows(out_dir / "replay_summary.csv", summary_rows(rows))
+    write_rows(out_dir / "replay_summary.csv",
+               [{"quantity": r.pop("quantity"), "calibration": calibration_mode, **r} for r in summary_rows(rows)])
     plot_replay(rows, out_dir, f"{len(rows)} devices over {bag.name} ({topic}), {tolerances.name}, seed {seed}")
     for index in range(min(bags, n_devices)):
         write_device_bag(job, index, out_dir)
@@ -139,11 +174,12 @@ def write_device_bag(job: ReplayJob, index: int, out_dir: Path) -> Path:
     path = out_dir / "bags" / f"device_{index:07d}"
     if (path / "metadata.yaml").exists():
         return path                        # written by an earlier run of the same folder
-    config, calibration, noise_seed = job.device(index)
+    config, calibration, noise_seed, _ = job.device(index)
     path.parent.mkdir(parents=True, exist_ok=True)
     replay_bag(job.bag, path, job.topic, seed=noise_seed, config=config, calibration=calibration)
     return path
 
 
-__all__ = ["ReplayJob", "device_noise_seed", "replay_rows", "replay_population", "write_device_bag",
+__all__ = ["CALIBRATIONS", "FACTORY_FAILED", "ReplayDevice", "ReplayJob", "device_noise_seed",
+           "replay_rows", "replay_population", "write_device_bag",
            "bag_identity"]
