@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -20,7 +21,8 @@ TOPICS = {"/base_motion", "/scenario/angular_acceleration", "/imu/data_raw", "/g
 
 
 def test_cross_axis_terms_name_each_axis_once():
-    assert cross_axis_terms(scenarios.get_scenario("coning")) == "—"
+    assert cross_axis_terms(dataclasses.replace(scenarios.get_scenario("coning"), cross_axis=())) == "—"
+    assert cross_axis_terms(scenarios.get_scenario("coning")) == "x: ω̇ g; y: ω̇ g; z: ω̇ g"
     terms = cross_axis_terms(scenarios.get_scenario("hard_braking"))
     assert terms == "y: ω̇ ω×V g; z: V̇ g"
 

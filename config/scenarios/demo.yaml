@@ -18,5 +18,33 @@ linear_velocity:
   x:
     - {kind: window, amplitude: 5.0, start_s: 4.0, end_s: 7.0, edge_s: 0.5}
 cross_axis:
-  - {gyro_axis: z, term: omega_x_V,
-     note: "4-7 s: omega_z V_x up to 1.0 x 5 = 5 m/s^2 lateral (+y) specific force on the z gyro"}
+  - gyro_axis: x
+    term: omega_dot
+    note: >-
+      d omega_x/dt up to 1.37 rad/s^2 on its own axis: the output lags by the group delay tau_g
+      = 2.26 ms, an error of up to tau_g |d omega/dt| = 0.178 deg/s
+  - gyro_axis: x
+    term: omega_x_V
+    note: >-
+      (omega x V)_y (its a2 axis) up to 5 m/s^2: a static sense deflection the demodulator
+      rejects; the rest, ADC quantisation, is up to 0.036 deg/s (7.3e-3 deg/s per m/s^2, the
+      worse V x omega figure of docs/SENSOR.md)
+  - gyro_axis: x
+    term: g
+    note: >-
+      gravity along its a2 axis (y) up to 1.74 m/s^2 = 0.178 g: 0.00029 deg/s at 1.65e-3 deg/s/g
+  - gyro_axis: y
+    term: g
+    note: >-
+      gravity along its a2 axis (z) up to 9.81 m/s^2 = 1 g: 0.0016 deg/s at 1.65e-3 deg/s/g
+  - gyro_axis: z
+    term: omega_dot
+    note: >-
+      d omega_z/dt up to 3.93 rad/s^2 on its own axis: the output lags by the group delay tau_g
+      = 2.26 ms, an error of up to tau_g |d omega/dt| = 0.508 deg/s
+  - gyro_axis: z
+    term: V_dot
+    note: >-
+      dV_x/dt (its a2 axis) up to 15.7 m/s^2 = 1.6 g: steady g-sensitivity 1.65e-3 deg/s/g gives
+      0.0026 deg/s (a step would ring up to 17.2 deg/s/g, 27.6 deg/s; these smooth onsets excite
+      far less)
