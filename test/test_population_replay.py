@@ -184,6 +184,21 @@ def test_factory_calibration_removes_the_split_scatter_of_the_scale_factor(tmp_p
         assert {r["calibration"] for r in read_rows(out / "replay_summary.csv")} == {mode}
 
 
+def test_a_device_the_rate_table_cannot_calibrate_keeps_the_nominal_calibration(monkeypatch, tolerances, nominal,
+                                                                                calibration):
+    from gyro_sim_ros.population import replay as module
+    from gyro_sim_ros.sensor.calibration import CalibrationError
+
+    def factory(config, backend=None):
+        raise CalibrationError("drive did not lock")
+    monkeypatch.setattr(module, "factory_calibration", factory)
+    job = module.ReplayJob("bag", "/topic", tolerances, nominal, calibration, SEED, calibration_mode="factory")
+    device = job.device(3)
+    assert device.calibration_used == module.FACTORY_FAILED
+    assert device.calibration == nominal_calibration(calibration, device.config)
+    assert device.noise_seed == device_noise_seed(SEED, 3)
+
+
 def test_cli_replay_and_its_errors(tmp_path, capsys, coning):
     out = tmp_path / "out"
     code, stdout, _ = run_cli(["population", "replay", str(coning), "--n", "2", "--seed", str(SEED), "--out",
