@@ -12,9 +12,11 @@ from __future__ import annotations
 
 import struct
 from dataclasses import dataclass, field
+from typing import Sequence
 
 import numpy as np
 
+from gyro_sim_ros.errors import InputError
 from gyro_sim_ros.physics.validation import finite_vector
 
 _ZERO3 = (0.0, 0.0, 0.0)
@@ -95,3 +97,53 @@ class BaseMotion:
             angular_acceleration=self.angular_acceleration,
             gravity=self.gravity,
         )
+
+
+@dataclass(frozen=True, eq=False)
+class MotionBlock:
+    """N base motions at N instants, one (N, 3) array per :class:`BaseMotion` field.
+
+    The input of the block stepping (``GyroTriad.update_block``, ``GyroFleet.update_block``):
+    row i of every field is the i-th motion. Fields as :class:`BaseMotion`'s (moving-frame
+    components, SI); stored as read-only, C-contiguous float64 arrays, all finite.
+    """
+
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    angular_velocity: np.ndarray
+    angular_acceleration: np.ndarray
+    gravity: np.ndarray
+
+    def __post_init__(self) -> None:
+        count = None
+        for name in _FIELDS:
+            try:
+                array = np.array(getattr(self, name), dtype=float, order="C")
+            except (TypeError, ValueError) as exc:
+                raise InputError(f"{name} must be an (N, 3) array of real numbers") from exc
+            if array.ndim != 2 or array.shape[1] != 3:
+                raise InputError(f"{name} must have shape (N, 3), got {array.shape}")
+            if count is not None and array.shape[0] != count:
+                raise InputError(f"every field of a MotionBlock needs {count} rows, {name} has {array.shape[0]}")
+            if not np.all(np.isfinite(array)):
+                raise InputError(f"{name} must be finite")
+            count = array.shape[0]
+            array.setflags(write=False)
+            object.__setattr__(self, name, array)
+
+    @classmethod
+    def from_motions(cls, motions: Sequence[BaseMotion]) -> "MotionBlock":
+        """Stack a sequence of :class:`BaseMotion` into a block (the same values)."""
+        motions = list(motions)
+        if not all(isinstance(m, BaseMotion) for m in motions):
+            raise InputError("a MotionBlock is made of BaseMotions")
+        return cls(*(np.array([getattr(m, name) for m in motions], dtype=float).reshape(-1, 3) for name in _FIELDS))
+
+    def __len__(self) -> int:
+        return self.velocity.shape[0]
+
+    def motion(self, index: int) -> BaseMotion:
+        """Return row ``index`` as a :class:`BaseMotion` (its fields are read-only views of the rows)."""
+        motion = object.__new__(BaseMotion)
+        motion.__dict__.update((name, getattr(self, name)[index]) for name in _FIELDS)
+        return motion

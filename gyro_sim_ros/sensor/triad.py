@@ -25,7 +25,7 @@ import warnings
 import numpy as np
 
 from gyro_sim_ros.errors import InputError, ParameterError
-from gyro_sim_ros.physics.motion import BaseMotion
+from gyro_sim_ros.physics.motion import BaseMotion, MotionBlock
 from gyro_sim_ros.sensor._triad_kernel import TriadKernel
 from gyro_sim_ros.sensor.bias import BiasModel, gauss_markov_sigma_rad_s
 from gyro_sim_ros.sensor.calibration import Calibration, calibrate
@@ -35,6 +35,19 @@ from gyro_sim_ros.sensor.rate_noise import white_rate_psds, white_rate_variance_
 from gyro_sim_ros.sensor.readings import GyroReading, LargeDeflectionWarning, large_deflection_message, rows_of_readings
 
 _NO_RAW = (np.zeros(0), np.zeros((3, 0, 2)))
+
+
+def block_stamps(stamps_s, motions: MotionBlock) -> tuple[np.ndarray, int]:
+    """Return (the stamps as a float array (N,), N) of an ``update_block`` call; InputError on a mismatch."""
+    if not isinstance(motions, MotionBlock):
+        raise InputError("motions must be a MotionBlock")
+    try:
+        stamps = np.array(stamps_s, dtype=float).reshape(-1)
+    except (TypeError, ValueError) as exc:
+        raise InputError("stamps_s must be an array of N real numbers") from exc
+    if np.ndim(stamps_s) != 1 or stamps.shape[0] != len(motions):
+        raise InputError(f"stamps_s must have one entry per motion ({len(motions)}), got shape {np.shape(stamps_s)}")
+    return stamps, stamps.shape[0]
 
 
 def _cross_matrix(v: np.ndarray) -> np.ndarray:
@@ -162,6 +175,49 @@ class GyroTriad:
             Per reading ``[drive_ready, saturated, large_deflection]``, each a list of 3 bools.
         """
         return self._advance(stamp_s, motion, rows=True)
+
+    def update_block(self, stamps_s, motions: MotionBlock) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Do ``update_rows(stamps_s[i], motions.motion(i))`` for i = 0..N-1, in one call.
+
+        The same readings, bit for bit, the same state afterwards and the same errors (an
+        invalid input raises after the inputs before it were stepped, as the loop would).
+
+        Parameters
+        ----------
+        stamps_s : array_like (N,)
+            Input stamps [s].
+        motions : MotionBlock
+            The N motions.
+
+        Returns
+        -------
+        stamps : ndarray (R,)
+            The readings' ``stamp_s`` [s].
+        floats : ndarray (R, 6, 3)
+            The rows of ``update_rows``' floats (rate, in-phase, quadrature, true rate, drive
+            and sense amplitude).
+        flags : ndarray (R, 3, 3) bool
+            drive_ready, saturated, large_deflection.
+        ends : ndarray (N,) int64
+            Readings made by inputs 0..i (input i made readings ``ends[i-1]:ends[i]``).
+        """
+        stamps, count = block_stamps(stamps_s, motions)
+        return self._block_loop(stamps, motions, count)
+
+    def _block_loop(self, stamps: np.ndarray, motions: MotionBlock, count: int):
+        """Do :meth:`update_block` as a loop of :meth:`update_rows` (the numpy backend's way)."""
+        out_stamps: list = []
+        out_floats: list = []
+        out_flags: list = []
+        ends = np.zeros(count, dtype=np.int64)
+        for i, stamp in enumerate(stamps.tolist()):
+            s, f, b = self.update_rows(stamp, motions.motion(i))
+            out_stamps += s
+            out_floats += f
+            out_flags += b
+            ends[i] = len(out_stamps)
+        return (np.array(out_stamps, dtype=float), np.array(out_floats, dtype=float).reshape(-1, 6, 3),
+                np.array(out_flags, dtype=bool).reshape(-1, 3, 3), ends)
 
     def _advance(self, stamp_s: float, motion: BaseMotion, rows: bool):
         """Do :meth:`update`'s stepping.
