@@ -79,3 +79,20 @@ S_MASK = 0xff
 R_K_SHIFT = 8
 R_K_MASK = 0xffffff
 R_ODR_SHIFT = 32
+
+# --------------------------------------------------------------------------- block stepping
+# entries of the block kernels' int state ``ints`` (N_BLOCK_INTS,) int64: next input, next
+# sub-step of it, its sub-steps, where its next raw samples go, next reading row, the status of
+# the sub-step handed to Python, readings made in the kernel, (raw_at, K) rows of the input so
+# far, ODR instants a sub-step can hold
+K_INPUT, K_SUB, K_N_SUB, K_RAW_AT, K_ROW, K_RESULT, K_READINGS, K_SEGMENTS, K_MAX_INSTANTS = range(9)
+N_BLOCK_INTS = 9
+# entries of their float state ``times`` (N_BLOCK_TIMES,): the chain's time, the start of the
+# current input's sub-steps, the end of the sub-step handed to Python, the loop period, the ODR
+# origin and period
+TB_TIME, TB_START, TB_EDGE, TB_LOOP_PERIOD, TB_ORIGIN, TB_ODR_PERIOD = range(6)
+N_BLOCK_TIMES = 6
+# what a block kernel returns: all inputs done; a sub-step for Python (K_RESULT); the reading
+# outputs are full (nothing done for the next sub-step); an input has more sub-steps than the
+# segment rows (the caller makes more)
+BLOCK_DONE, BLOCK_PYTHON, BLOCK_FULL, BLOCK_SPLIT = range(4)

@@ -26,6 +26,7 @@ import numpy as np
 
 from gyro_sim_ros.errors import InputError, ParameterError
 from gyro_sim_ros.physics.motion import BaseMotion, MotionBlock
+from gyro_sim_ros.sensor._block_kernel import TriadBlock
 from gyro_sim_ros.sensor._triad_kernel import TriadKernel
 from gyro_sim_ros.sensor.bias import BiasModel, gauss_markov_sigma_rad_s
 from gyro_sim_ros.sensor.calibration import Calibration, calibrate
@@ -110,6 +111,7 @@ class GyroTriad:
         self.large_prev = np.zeros(3, bool)          # large_deflection of the last reading (warn on entering)
         self._raw = _NO_RAW                          # (t (K,), measured (3, K, 2)) of the last update
         self._kernel = TriadKernel(self) if self.backend == "numba" else None
+        self._block = TriadBlock(self) if self.backend == "numba" else None
         psds = white_rate_psds(config, calibration.scale_factor_m_per_rad_s)
         self.rate_noise_density_rad_s_sqrt_hz = np.full(3, math.sqrt(sum(psds)))
         self.rate_variance_rad2_s2 = np.full(3, white_rate_variance_rad2_s2(
@@ -202,7 +204,18 @@ class GyroTriad:
             Readings made by inputs 0..i (input i made readings ``ends[i-1]:ends[i]``).
         """
         stamps, count = block_stamps(stamps_s, motions)
-        return self._block_loop(stamps, motions, count)
+        block = self._block
+        if block is None or not block.ready():
+            return self._block_loop(stamps, motions, count)
+        return block.run(stamps, motions)
+
+    def book_raw_segments(self, segments: list[tuple[int, int]] | None) -> None:
+        """Make the last update's raw samples those of ``segments`` (raw_at, K) in the raw scratch, or none."""
+        if segments is None:
+            self._raw = _NO_RAW
+        else:
+            self._kernel.raw_segments = segments
+            self._raw = None                    # made from the chain's raw scratch when asked for
 
     def _block_loop(self, stamps: np.ndarray, motions: MotionBlock, count: int):
         """Do :meth:`update_block` as a loop of :meth:`update_rows` (the numpy backend's way)."""
