@@ -94,5 +94,5 @@ TB_TIME, TB_START, TB_EDGE, TB_LOOP_PERIOD, TB_ORIGIN, TB_ODR_PERIOD = range(6)
 N_BLOCK_TIMES = 6
 # what a block kernel returns: all inputs done; a sub-step for Python (K_RESULT); the reading
 # outputs are full (nothing done for the next sub-step); an input has more sub-steps than the
-# segment rows (the caller makes more)
-BLOCK_DONE, BLOCK_PYTHON, BLOCK_FULL, BLOCK_SPLIT = range(4)
+# segment rows (the caller makes more); a fleet's devices crossed different numbers of ODR instants
+BLOCK_DONE, BLOCK_PYTHON, BLOCK_FULL, BLOCK_SPLIT, BLOCK_UNEVEN = range(5)

@@ -29,6 +29,7 @@ from gyro_sim_ros.sensor._kernel_layout import (
     BLOCK_FULL,
     BLOCK_PYTHON,
     BLOCK_SPLIT,
+    BLOCK_UNEVEN,
     K_INPUT,
     K_MAX_INSTANTS,
     K_N_SUB,
@@ -137,6 +138,81 @@ def triad_block(arena_f, arena_c, arena_i, flags, spring, inputs, draws, raw, tr
             ints[K_RAW_AT] = raw_at + k * (1 + 2 * beams)        # times (K,), measured (B, K, 2)
             ints[K_ROW] = row + n_odr
             ints[K_READINGS] += n_odr
+        ends[i] = ints[K_ROW]
+        ints[K_SUB] = 0
+        i += 1
+        ints[K_INPUT] = i
+    return BLOCK_DONE
+
+
+@numba.njit(cache=True)
+def fleet_block(devices, no_tips, no_carrier, stamps, velocity, acceleration, angular_velocity, angular_acceleration,
+                gravity, fout, bout, extra, out_stamps, ends, ints, chain_ints, times, bank_time, results):
+    """Step a fleet's D devices through the block's inputs from ``ints[K_INPUT]``, sub-step ``ints[K_SUB]``.
+
+    :func:`triad_block` for D devices, devices innermost: ``devices`` a typed list with, per
+    device, the tuple (arena_f, arena_c, arena_i, flags, spring, inputs, draws, raw, triad_f,
+    triad_i, large_prev, bias_draws) of its ``triad_substep`` arrays (raw samples written at
+    the start of its raw scratch, as ``fleet_kernels.fleet_substep``); outputs (D, R, ...) from
+    row ``ints[K_ROW]``; ``chain_ints`` (D, 3) and ``bank_time`` (D,) each chain's state;
+    ``times`` the chain time shared by all. Every device does the sub-step; one whose status
+    has S_NOT_DONE or S_EVENTS bits is left unbooked (``results`` (D,) holds every device's
+    status) and BLOCK_PYTHON returned after the sub-step, the others booked. Returns as
+    :func:`triad_block`, or BLOCK_UNEVEN when the devices crossed different numbers of ODR
+    instants.
+    """
+    n_devices = len(devices)
+    n_inputs = stamps.shape[0]
+    max_instants = ints[K_MAX_INSTANTS]
+    period = times[TB_LOOP_PERIOD]
+    i = ints[K_INPUT]
+    while i < n_inputs:
+        stamp = stamps[i]
+        if ints[K_SUB] == 0:
+            ints[K_N_SUB] = 0
+            if stamp > times[TB_TIME]:
+                times[TB_START] = times[TB_TIME]
+                ints[K_N_SUB] = substep_count(stamp - times[TB_TIME], period)
+        n_sub = ints[K_N_SUB]
+        for j in range(ints[K_SUB], n_sub):
+            row = ints[K_ROW]
+            if row + max_instants > fout.shape[1]:
+                ints[K_SUB] = j
+                return BLOCK_FULL
+            edge = substep_edge(times[TB_START], stamp, j, n_sub)
+            start = times[TB_TIME]
+            odr_index = chain_ints[0, 1]
+            n_odr_all = -1
+            python = False
+            for d in range(n_devices):
+                a = devices[d]
+                result = triad_substep(a[0], a[1], a[2], a[3], a[4], a[5], edge, start, chain_ints[d, 0],
+                                       chain_ints[d, 1], False, a[6], no_tips, no_carrier, a[7], 0, velocity[i],
+                                       acceleration[i], angular_velocity[i], angular_acceleration[i], gravity[i],
+                                       a[8], a[9], a[10], a[11], fout[d], bout[d], extra[d], row)
+                results[d] = result
+                if result & (S_NOT_DONE | S_EVENTS):
+                    python = True
+                    continue
+                k = (result >> R_K_SHIFT) & R_K_MASK
+                n_odr = result >> R_ODR_SHIFT
+                if n_odr_all >= 0 and n_odr != n_odr_all:
+                    return BLOCK_UNEVEN
+                n_odr_all = n_odr
+                chain_ints[d, 0] += k
+                chain_ints[d, 1] += n_odr
+                chain_ints[d, 2] += 1
+                bank_time[d] += edge - start
+            if python:
+                ints[K_INPUT] = i
+                ints[K_SUB] = j
+                times[TB_EDGE] = edge
+                return BLOCK_PYTHON
+            for r in range(n_odr_all):
+                out_stamps[row + r] = times[TB_ORIGIN] + float(odr_index + r) * times[TB_ODR_PERIOD]
+            times[TB_TIME] = edge
+            ints[K_ROW] = row + n_odr_all
+            ints[K_READINGS] += n_odr_all
         ends[i] = ints[K_ROW]
         ints[K_SUB] = 0
         i += 1

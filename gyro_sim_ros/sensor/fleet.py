@@ -22,12 +22,13 @@ from typing import Sequence
 import numpy as np
 
 from gyro_sim_ros.errors import InputError
-from gyro_sim_ros.physics.motion import BaseMotion
+from gyro_sim_ros.physics.motion import BaseMotion, MotionBlock
+from gyro_sim_ros.sensor._fleet_block import FleetBlock
 from gyro_sim_ros.sensor._fleet_kernel import FleetKernel
 from gyro_sim_ros.sensor._kernel_layout import B_READY, B_SATURATED, N_FIELDS, N_FLAGS, O_RATE, O_TRUE_RATE
 from gyro_sim_ros.sensor.calibration import Calibration
 from gyro_sim_ros.sensor.config import SensorConfig
-from gyro_sim_ros.sensor.triad import GyroTriad
+from gyro_sim_ros.sensor.triad import GyroTriad, block_stamps
 
 RATE_FIELD, TRUE_RATE_FIELD = O_RATE, O_TRUE_RATE
 """Rows of ``update_rows``' floats: the calibrated rate and the true rate [rad/s]."""
@@ -80,6 +81,7 @@ class GyroFleet:
         self.time_s = first.time_s
         self.rate_variance_rad2_s2 = np.array([t.rate_variance_rad2_s2 for t in triads])
         self._kernel = FleetKernel(triads) if self.backend == "numba" else None
+        self._block = FleetBlock(self, self._kernel.numpy_substeps) if self._kernel is not None else None
 
     @classmethod
     def build(cls, configs: Sequence[SensorConfig], seeds: Sequence[int], start_time_s: float = 0.0,
@@ -137,6 +139,38 @@ class GyroFleet:
             triad.counters["updates"] += 1
         self.time_s = max(stamp, self.time_s)
         return stamps, floats, flags
+
+    def update_block(self, stamps_s, motions: MotionBlock) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Do :meth:`update_rows` for each of N inputs (``GyroTriad.update_block`` for every device).
+
+        On the numba backend, with every device batched, one compiled call steps all devices
+        through all inputs (``_fleet_block.FleetBlock``); otherwise a loop of :meth:`update_rows`.
+        Either way the result is that loop's, bit for bit.
+
+        Returns
+        -------
+        stamps : ndarray (R,)
+            The ODR instants crossed [s].
+        floats : ndarray (D, R, 6, 3)
+            Per device :meth:`update_rows`' floats.
+        flags : ndarray (D, R, 3, 3) bool
+            Per device :meth:`update_rows`' flags.
+        ends : ndarray (N,) int64
+            Readings made by inputs 0..i.
+        """
+        stamps, count = block_stamps(stamps_s, motions)
+        if self._block is not None and self._block.ready():
+            return self._block.run(stamps, motions)
+        out_stamps: list = []
+        floats, flags = [np.zeros((self.count, 0, N_FIELDS, 3))], [np.zeros((self.count, 0, N_FLAGS, 3), dtype=bool)]
+        ends = np.zeros(count, dtype=np.int64)
+        for i, stamp in enumerate(stamps.tolist()):
+            s, f, b = self.update_rows(stamp, motions.motion(i))
+            out_stamps += s
+            floats.append(f)
+            flags.append(b)
+            ends[i] = len(out_stamps)
+        return np.array(out_stamps, dtype=float), np.concatenate(floats, axis=1), np.concatenate(flags, axis=1), ends
 
     def _one_by_one(self, stamp: float, motion: BaseMotion) -> tuple[list, np.ndarray, np.ndarray]:
         """Step the triads one after the other (the numpy backend); their readings stacked."""
