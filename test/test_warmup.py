@@ -210,3 +210,55 @@ def test_the_warm_up_covers_the_fleet_of_population_replay(venv_python, tmp_path
     new_signatures, compiled = r.stdout.splitlines()[-2:]
     assert new_signatures == '{}', f'kernels first used after the fleet warm-up: {new_signatures}'
     assert compiled == 'compiled 0', f'{compiled}: run `make install` (it runs `gyro-sim warmup`)'
+
+
+# The block paths (update_block of a triad and of a fleet) after the warm-up: a calm block, jittery
+# stamps with gaps and repeats, saturation and large deflection (sub-steps handed back), a tip
+# spring (numpy engine steps in mid-block), three devices. Prints kernels that took a new signature.
+BLOCK_PATHS = """
+import importlib, sys
+import numpy as np
+from gyro_sim_ros.physics.backend import cached_dispatchers
+from gyro_sim_ros.physics.motion import BaseMotion, MotionBlock
+from gyro_sim_ros.sensor import GyroTriad, SensorConfig
+from gyro_sim_ros.sensor.calibration import cached_calibration
+from gyro_sim_ros.sensor.fleet import GyroFleet
+from gyro_sim_ros.sensor.warmup import KERNEL_MODULES, exercise_block, exercise_triad
+
+def signatures():
+    return {d.py_func.__name__: len(d.signatures) for m in KERNEL_MODULES
+            for d in cached_dispatchers(vars(importlib.import_module(m)))}
+
+config = SensorConfig()
+calibration = cached_calibration(config, sys.argv[1]).calibration
+exercise_triad(GyroTriad(config, seed=0, start_time_s=0.0, calibration=calibration))
+exercise_block(config, calibration)
+before = signatures()
+rng = np.random.default_rng(1)
+gaps = 1e-3 + rng.uniform(-3e-4, 3e-4, 700)
+gaps[[100, 300]] = 5e-3                                # several sub-steps
+gaps[200] = 0.0                                        # a repeated stamp
+stamps = np.cumsum(gaps)
+rates = np.where(np.arange(700)[:, None] > 500, 100.0, 0.3) * np.ones((700, 3))
+motions = MotionBlock(np.zeros((700, 3)), np.full((700, 3), 1e3), rates, np.zeros((700, 3)), np.zeros((700, 3)))
+triad = GyroTriad(config, seed=1, start_time_s=0.0, calibration=calibration)
+triad.update_block(stamps, motions)
+fleet = GyroFleet.build([config] * 3, [1, 2, 3], 0.0, [calibration] * 3)
+fleet.triads[2].set_electrostatic_springs(0.01, 0.02)
+fleet.update_block(stamps[:200], MotionBlock(*(getattr(motions, f)[:200] for f in
+                   ("velocity", "acceleration", "angular_velocity", "angular_acceleration", "gravity"))))
+after = signatures()
+print({name: (before[name], n) for name, n in after.items() if n != before[name]})
+print(triad.counters["saturations"] > 0, fleet.unbatched_substeps.tolist() == [0, 0, fleet.triads[2].chain.steps])
+"""
+
+
+@pytest.mark.slow
+def test_the_warm_up_covers_every_kernel_path_of_a_block(venv_python, tmp_path):
+    """After the warm-up no update_block (triad or fleet) takes a kernel signature it has not loaded."""
+    r = subprocess.run([str(venv_python), '-c', BLOCK_PATHS, str(tmp_path / 'calibration.pkl')],
+                       cwd=tmp_path, env=make_ros_env(), capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stdout + r.stderr
+    new_signatures, events = r.stdout.splitlines()[-2:]
+    assert events == 'True True', r.stdout          # saturations; every sub-step of the spring device in numpy
+    assert new_signatures == '{}', f'kernels first used after the warm-up: {new_signatures}'

@@ -60,9 +60,17 @@ def valid_prefix(stamps: np.ndarray, time_s: float) -> int:
 
 
 def held_fields(first, motions: MotionBlock, n: int) -> list[np.ndarray]:
-    """Per field (N, 3): row i the motion held up to input i (``first`` for i = 0, then input i - 1)."""
-    return [np.ascontiguousarray(np.concatenate([getattr(first, name)[None], getattr(motions, name)[:n - 1]]))
-            for name in FIELDS]
+    """Per field (N, 3): row i the motion held up to input i (``first`` for i = 0, then input i - 1).
+
+    Read-only, as BaseMotion's fields: a row handed to ``kernels.triad_substep`` from Python
+    then has the type of the single path's (no second compiled signature).
+    """
+    fields = []
+    for name in FIELDS:
+        field = np.ascontiguousarray(np.concatenate([getattr(first, name)[None], getattr(motions, name)[:n - 1]]))
+        field.setflags(write=False)
+        fields.append(field)
+    return fields
 
 
 def substeps_bound(stamps: np.ndarray, time_s: float, period_s: float) -> int:

@@ -13,7 +13,8 @@ a reinstall makes it stale (numba then compiles again and overwrites it).
 every kernel it calls in the cache, and the node's start-up (``exercise_triad`` again) loads them
 all before the first input. It also steps a small :class:`~gyro_sim_ros.sensor.fleet.GyroFleet`
 (:func:`exercise_fleet`), so the first ``population replay`` of an install and its Dask workers
-load the fleet kernel instead of compiling it (1-2 min). ``gyro-sim warmup`` runs it; ``make
+load the fleet kernel instead of compiling it (1-2 min), and the block paths (:func:`exercise_block`:
+``update_block`` of a triad and of a fleet). ``gyro-sim warmup`` runs it; ``make
 install`` does that after installing, and colcon users run it once after ``colcon build`` (docs/PACKAGING.md).
 :func:`kernel_cache_status` tells, without compiling anything, whether the cache holds them
 (the node says so, with a time estimate, before it starts compiling or calibrating).
@@ -25,16 +26,21 @@ import importlib
 import time
 from dataclasses import dataclass
 
+import numpy as np
+
 from gyro_sim_ros.physics.backend import cached_dispatchers, default_backend
-from gyro_sim_ros.physics.motion import BaseMotion
+from gyro_sim_ros.physics.motion import BaseMotion, MotionBlock
 from gyro_sim_ros.sensor.calibration import calibrate
 from gyro_sim_ros.sensor.config import SensorConfig
 from gyro_sim_ros.sensor.fleet import GyroFleet
 from gyro_sim_ros.sensor.triad import GyroTriad
 
 KERNEL_MODULES = ("gyro_sim_ros.physics.kernels", "gyro_sim_ros.sensor.kernels",
-                  "gyro_sim_ros.sensor.fleet_kernels")
+                  "gyro_sim_ros.sensor.fleet_kernels", "gyro_sim_ros.sensor.block_kernels")
 """The modules whose ``cache=True`` kernels :func:`warm_up` compiles."""
+
+BLOCK_KERNELS = ("gyro_sim_ros.sensor.block_kernels.triad_block", "gyro_sim_ros.sensor.block_kernels.fleet_block")
+"""The block stepping's entry kernels (``update_block``), compiled or loaded by :func:`warm_up` too."""
 
 ENTRY_KERNELS = ("gyro_sim_ros.sensor.kernels.chain_substep", "gyro_sim_ros.sensor.kernels.triad_substep")
 """The kernels the node calls (the others are compiled into them): what a start needs cached.
@@ -42,8 +48,9 @@ ENTRY_KERNELS = ("gyro_sim_ros.sensor.kernels.chain_substep", "gyro_sim_ros.sens
 Near-resonant sub-steps run inside them too (the engine's exprel branch), so no input reaches
 the engine's stand-alone kernels (:func:`exercise_triad` checks the paths)."""
 
-WARMED_KERNELS = ENTRY_KERNELS + ("gyro_sim_ros.sensor.fleet_kernels.fleet_substep",)
-"""The entry kernels :func:`warm_up` compiles or loads: the node's and the fleet's (``population replay``)."""
+WARMED_KERNELS = ENTRY_KERNELS + ("gyro_sim_ros.sensor.fleet_kernels.fleet_substep",) + BLOCK_KERNELS
+"""The entry kernels :func:`warm_up` compiles or loads: the node's, the fleet's (``population replay``)
+and the block stepping's."""
 
 # Start-up estimates on a 2-core VM (measured with `gyro-sim warmup`, see docs/PACKAGING.md): compiling
 # both kernel modules, loading them from the cache, and the rate-table calibration itself.
@@ -156,6 +163,18 @@ def exercise_fleet(config: SensorConfig, calibration) -> None:
     fleet.update_rows(2e-3 + 1e-9, motion)
 
 
+def exercise_block(config: SensorConfig, calibration) -> None:
+    """Step ``update_block`` of a triad and of a two-device fleet through every path a block can take.
+
+    A block of regular inputs, a repeated stamp and a 1 ns step (near-resonant sub-step), and
+    the sub-steps the block kernels hand back to Python (drive not ready yet: counts).
+    """
+    stamps = np.array([1e-3, 2e-3, 2e-3, 2e-3 + 1e-9, 4.5e-3])
+    motions = MotionBlock.from_motions([BaseMotion()] * stamps.size)
+    GyroTriad(config, seed=0, start_time_s=0.0, calibration=calibration).update_block(stamps, motions)
+    GyroFleet.build([config, config], [0, 1], 0.0, [calibration, calibration]).update_block(stamps, motions)
+
+
 def warm_up(config: SensorConfig | None = None) -> KernelCacheReport:
     """Compile (or load) every kernel the node and the fleet use, into numba's cache of this installation.
 
@@ -171,6 +190,7 @@ def warm_up(config: SensorConfig | None = None) -> KernelCacheReport:
     calibration = calibrate(config, use_cache=False)
     exercise_triad(GyroTriad(config, seed=0, start_time_s=0.0, calibration=calibration))
     exercise_fleet(config, calibration)
+    exercise_block(config, calibration)
     if backend != "numba":
         return KernelCacheReport(backend, 0, 0, (), time.perf_counter() - start)
     compiled = loaded = 0
@@ -184,6 +204,6 @@ def warm_up(config: SensorConfig | None = None) -> KernelCacheReport:
                              time.perf_counter() - start)
 
 
-__all__ = ["ENTRY_KERNELS", "KERNEL_MODULES", "WARMED_KERNELS", "KernelCacheReport", "exercise_fleet",
-           "exercise_triad", "kernel_cache_status",
+__all__ = ["BLOCK_KERNELS", "ENTRY_KERNELS", "KERNEL_MODULES", "WARMED_KERNELS", "KernelCacheReport",
+           "exercise_block", "exercise_fleet", "exercise_triad", "kernel_cache_status",
            "notice_for", "startup_notice", "warm_up"]
