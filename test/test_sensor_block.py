@@ -181,15 +181,14 @@ def test_update_block_refuses_bad_arguments():
     assert motions.motion(1).velocity.shape == (3,) and len(motions) == 2
 
 
-def test_a_steady_block_needs_no_python_per_substep():
-    """After the lock-in no sub-step of a calm block is handed back (the whole block in one kernel call)."""
-    block, _ = _pair(_backend("numba"))
-    stamps = np.arange(1, 1001) * 1e-3
-    block.update_block(stamps[:600], MotionBlock.from_motions(_changing(stamps[:600])))
-    assert block.drive_ready.all()
+def test_a_calm_block_needs_no_python_per_substep():
+    """From power-on through the lock-in (drive_not_ready counts, summed in the kernel) no sub-step is handed back."""
+    block, loop = _pair(_backend("numba"))
     path = block.chain.path
+    path.setup()
     handed_back = []
     complete = path.complete
     path.complete = lambda *args: handed_back.append(1) or complete(*args)
-    stamps_out, _, _, ends = block.update_block(stamps[600:], MotionBlock.from_motions(_changing(stamps[600:])))
-    assert not handed_back and len(stamps_out) == 400 and ends[-1] == 400
+    stamps = np.arange(1, 1001) * 1e-3
+    _assert_same(block, loop, stamps, _changing(stamps))
+    assert not handed_back and block.counters["drive_not_ready"] > 0 and block.drive_ready.all()

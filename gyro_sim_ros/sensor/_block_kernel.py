@@ -18,6 +18,10 @@ from gyro_sim_ros.sensor._kernel_layout import (
     BLOCK_DONE,
     BLOCK_FULL,
     BLOCK_SPLIT,
+    C_ADC_CLIPS,
+    C_LARGE,
+    C_NOT_READY,
+    C_SATURATIONS,
     K_INPUT,
     K_MAX_INSTANTS,
     K_N_SUB,
@@ -29,6 +33,7 @@ from gyro_sim_ros.sensor._kernel_layout import (
     K_SUB,
     N_BLOCK_INTS,
     N_BLOCK_TIMES,
+    N_COUNTS,
     N_EXTRA,
     N_FIELDS,
     N_FLAGS,
@@ -77,6 +82,14 @@ def substeps_bound(stamps: np.ndarray, time_s: float, period_s: float) -> int:
     """Return an upper bound of the sub-steps of any input (the kernel asks for more if short)."""
     latest = np.maximum.accumulate(np.concatenate([[time_s], stamps]))
     return int(np.ceil(np.max(np.diff(latest)) / period_s)) + 2 if stamps.size else 1
+
+
+def add_counters(counters: dict, counts: list) -> None:
+    """Add the block kernels' summed counts (C_* entries) to a triad's counters (``TriadKernel._events``)."""
+    counters["saturations"] += counts[C_SATURATIONS]
+    counters["adc_clips"] += counts[C_ADC_CLIPS]
+    counters["large_deflections"] += counts[C_LARGE]
+    counters["drive_not_ready"] += counts[C_NOT_READY]
 
 
 def grown(arrays: tuple, rows: int, used: int, axis: int = 0) -> tuple:
@@ -146,13 +159,14 @@ class TriadBlock:
         times[[TB_TIME, TB_LOOP_PERIOD, TB_ORIGIN, TB_ODR_PERIOD]] = (chain.time_s, triad.loop_period_s,
                                                                      chain.origin_s, chain.odr_period_s)
         bank_time = np.array([chain.bank.time_s])
+        counts = np.zeros(N_COUNTS, dtype=np.int64)
         while True:
             fused = path.setup()
             (triad_f, triad_i, large_prev), inputs, bias_draws, _ = triad.kernel_path.arenas()
             status = self.kernels.triad_block(
                 *fused[0], chain.spring, inputs, path.draw_scratch, path.raw_scratch, triad_f, triad_i, large_prev,
                 bias_draws, NO_TIPS, NO_CARRIER, stamps, *held, *outputs, ends, segments, ints, chain_ints, times,
-                bank_time)
+                bank_time, counts)
             if status == BLOCK_DONE:
                 break
             if status == BLOCK_FULL:
@@ -167,6 +181,7 @@ class TriadBlock:
                 bank_time[0] = chain.bank.time_s
         self._book(chain_ints, times, bank_time)
         self._finish_inputs(stamps, motions, n, ints, segments)
+        add_counters(triad.counters, counts.tolist())
         rows = int(ints[K_ROW])
         return outputs[3][:rows].copy(), outputs[0][:rows].copy(), outputs[1][:rows].copy(), ends
 

@@ -17,6 +17,7 @@ from gyro_sim_ros.sensor._block_kernel import (
     BLOCK_KERNELS_MODULE,
     NO_CARRIER,
     NO_TIPS,
+    add_counters,
     grown,
     held_fields,
     valid_prefix,
@@ -33,12 +34,14 @@ from gyro_sim_ros.sensor._kernel_layout import (
     K_SUB,
     N_BLOCK_INTS,
     N_BLOCK_TIMES,
+    N_COUNTS,
     N_EXTRA,
     N_FIELDS,
     N_FLAGS,
     R_ODR_SHIFT,
     S_EVENTS,
     S_NOT_DONE,
+    S_WARN,
     TB_EDGE,
     TB_LOOP_PERIOD,
     TB_ODR_PERIOD,
@@ -111,9 +114,10 @@ class FleetBlock:
                                                                      chain.origin_s, chain.odr_period_s)
         bank_time = np.array([t.chain.bank.time_s for t in triads])
         results = np.zeros(count, dtype=np.int64)
+        counts = np.zeros((count, N_COUNTS), dtype=np.int64)
         while True:
             status = self.kernels.fleet_block(devices, NO_TIPS, NO_CARRIER, stamps, *held, *outputs, out_stamps,
-                                              ends, ints, chain_ints, times, bank_time, results)
+                                              ends, ints, chain_ints, times, bank_time, results, counts)
             if status == BLOCK_DONE:
                 break
             if status == BLOCK_UNEVEN:
@@ -133,7 +137,8 @@ class FleetBlock:
         self._book(chain_ints, times, bank_time)
         last = motions.motion(n - 1)
         time_s = max(fleet.time_s, float(stamps.max()))
-        for triad in triads:                          # what update_rows books per input
+        for triad, device_counts in zip(triads, counts.tolist(), strict=True):   # what update_rows books
+            add_counters(triad.counters, device_counts)
             triad.counters["readings"] += int(ints[K_READINGS])
             triad.counters["updates"] += n
             triad.time_s = max(triad.time_s, time_s)
@@ -159,12 +164,12 @@ class FleetBlock:
         i, row = int(ints[K_INPUT]), int(ints[K_ROW])
         chain = fleet.triads[0].chain
         odr_index = chain.odr_index                   # device 0's before the sub-step (booked: after)
-        if not results[0] & (S_NOT_DONE | S_EVENTS):
+        if not results[0] & (S_NOT_DONE | S_WARN):
             odr_index -= int(results[0]) >> R_ODR_SHIFT
         n_odr_all = set()
         for d, (triad, result) in enumerate(zip(fleet.triads, results.tolist(), strict=True)):
             n_odr = result >> R_ODR_SHIFT
-            if result & (S_NOT_DONE | S_EVENTS):
+            if result & (S_NOT_DONE | S_WARN):
                 path = triad.chain.path
                 (triad_f, triad_i, large_prev), inputs, bias_draws, _ = triad.kernel_path.arenas()
                 extras = (*(field[i] for field in held), triad_f, triad_i, large_prev, bias_draws, fout[d], bout[d],
@@ -176,7 +181,7 @@ class FleetBlock:
                 if n_odr and bits & S_EVENTS:
                     triad.kernel_path.count_events(bits, extra[d, row:row + n_odr])
             else:
-                triad.chain.time_s = edge             # booked by the kernel
+                triad.chain.time_s = edge             # booked by the kernel, its counts too
             triad.counters["readings"] += n_odr
             n_odr_all.add(n_odr)
         if len(n_odr_all) > 1:

@@ -4,9 +4,11 @@
 sub-step edges of ``TriadKernel.segments`` (``SensorChain.substep_edges``, the same
 operations), per sub-step the single triad's compiled sub-step ``kernels.triad_substep``
 (called, not copied: the same arithmetic, so the same readings bit for bit) and the chain's
-bookkeeping of ``ChainKernel.complete`` (raw and ODR indices, times, step count). It returns
+bookkeeping of ``ChainKernel.complete`` (raw and ODR indices, times, step count) and the
+counts of ``TriadKernel._events`` (summed into ``counts``, added to the triad's counters by
+the caller: drive not ready during the lock-in, saturations, clips stay compiled). It returns
 early, with the sub-step it reached, at the first sub-step that needs Python (a status with
-S_NOT_DONE or S_EVENTS bits: the numpy engine step, scratch to grow, counts, warnings) or
+S_NOT_DONE or S_WARN bits: the numpy engine step, scratch to grow, a large-deflection warning) or
 when the reading outputs are full; the caller (``_block_kernel.TriadBlock``) finishes that
 sub-step through the single path and calls again. :func:`fleet_block` does the same for the D
 devices of a fleet, devices innermost (all devices' sub-step j before any device's j + 1).
@@ -39,17 +41,20 @@ from gyro_sim_ros.sensor._kernel_layout import (
     K_ROW,
     K_SEGMENTS,
     K_SUB,
+    N_COUNTS,
     R_K_MASK,
     R_K_SHIFT,
     R_ODR_SHIFT,
-    S_EVENTS,
+    S_COUNTS,
     S_NOT_DONE,
+    S_WARN,
     TB_EDGE,
     TB_LOOP_PERIOD,
     TB_ODR_PERIOD,
     TB_ORIGIN,
     TB_START,
     TB_TIME,
+    TI_INCR,
 )
 from gyro_sim_ros.sensor.kernels import triad_substep
 
@@ -72,10 +77,17 @@ def substep_edge(start, stamp, j, n_sub):
 
 
 @numba.njit(cache=True)
+def add_counts(triad_i, counts):
+    """Add a sub-step's counts (``triad_i[TI_INCR:]``, C_* entries) to ``counts`` (N_COUNTS,)."""
+    for c in range(N_COUNTS):
+        counts[c] += triad_i[TI_INCR + c]
+
+
+@numba.njit(cache=True)
 def triad_block(arena_f, arena_c, arena_i, flags, spring, inputs, draws, raw, triad_f, triad_i, large_prev,
                 bias_draws, no_tips, no_carrier, stamps, velocity, acceleration, angular_velocity,
                 angular_acceleration, gravity, fout, bout, extra, out_stamps, ends, segments, ints, chain_ints,
-                times, bank_time):
+                times, bank_time, counts):
     """Step one triad through the block's inputs from ``ints[K_INPUT]``, sub-step ``ints[K_SUB]``.
 
     ``arena_f`` .. ``bias_draws``: the triad's ``triad_substep`` arrays; ``stamps`` (N,) and the
@@ -83,7 +95,8 @@ def triad_block(arena_f, arena_c, arena_i, flags, spring, inputs, draws, raw, tr
     input i); outputs from row ``ints[K_ROW]``: ``fout`` (R, N_FIELDS, 3), ``bout``, ``extra``,
     ``out_stamps`` (R,), ``ends`` (N,), and ``segments`` (S, 2) the (raw_at, K) of the current
     input's sub-steps. ``chain_ints`` = [raw_index, odr_index, steps], ``times`` (T_*) and
-    ``bank_time`` (1,): the chain's state, updated. Returns BLOCK_DONE, BLOCK_PYTHON (sub-step
+    ``bank_time`` (1,): the chain's state, updated; ``counts`` (N_COUNTS,) the C_* counts of the
+    sub-steps done here, summed. Returns BLOCK_DONE, BLOCK_PYTHON (sub-step
     ``ints[K_SUB]`` of input ``ints[K_INPUT]`` ended at ``times[TB_EDGE]`` with status
     ``ints[K_RESULT]``, nothing booked), BLOCK_FULL (outputs full: nothing done for that
     sub-step) or BLOCK_SPLIT (more sub-steps than ``segments`` holds).
@@ -117,12 +130,14 @@ def triad_block(arena_f, arena_c, arena_i, flags, spring, inputs, draws, raw, tr
                                    chain_ints[1], False, draws, no_tips, no_carrier, raw, raw_at, velocity[i],
                                    acceleration[i], angular_velocity[i], angular_acceleration[i], gravity[i],
                                    triad_f, triad_i, large_prev, bias_draws, fout, bout, extra, row)
-            if result & (S_NOT_DONE | S_EVENTS):
+            if result & (S_NOT_DONE | S_WARN):
                 ints[K_INPUT] = i
                 ints[K_SUB] = j
                 ints[K_RESULT] = result
                 times[TB_EDGE] = edge
                 return BLOCK_PYTHON
+            if result & S_COUNTS:
+                add_counts(triad_i, counts)
             k = (result >> R_K_SHIFT) & R_K_MASK
             n_odr = result >> R_ODR_SHIFT
             for r in range(n_odr):                    # TriadKernel.rows' stamps (same operations)
@@ -147,7 +162,7 @@ def triad_block(arena_f, arena_c, arena_i, flags, spring, inputs, draws, raw, tr
 
 @numba.njit(cache=True)
 def fleet_block(devices, no_tips, no_carrier, stamps, velocity, acceleration, angular_velocity, angular_acceleration,
-                gravity, fout, bout, extra, out_stamps, ends, ints, chain_ints, times, bank_time, results):
+                gravity, fout, bout, extra, out_stamps, ends, ints, chain_ints, times, bank_time, results, counts):
     """Step a fleet's D devices through the block's inputs from ``ints[K_INPUT]``, sub-step ``ints[K_SUB]``.
 
     :func:`triad_block` for D devices, devices innermost: ``devices`` a typed list with, per
@@ -155,8 +170,8 @@ def fleet_block(devices, no_tips, no_carrier, stamps, velocity, acceleration, an
     triad_i, large_prev, bias_draws) of its ``triad_substep`` arrays (raw samples written at
     the start of its raw scratch, as ``fleet_kernels.fleet_substep``); outputs (D, R, ...) from
     row ``ints[K_ROW]``; ``chain_ints`` (D, 3) and ``bank_time`` (D,) each chain's state;
-    ``times`` the chain time shared by all. Every device does the sub-step; one whose status
-    has S_NOT_DONE or S_EVENTS bits is left unbooked (``results`` (D,) holds every device's
+    ``times`` the chain time shared by all; ``counts`` (D, N_COUNTS). Every device does the
+    sub-step; one whose status has S_NOT_DONE or S_WARN bits is left unbooked (``results`` (D,) holds every device's
     status) and BLOCK_PYTHON returned after the sub-step, the others booked. Returns as
     :func:`triad_block`, or BLOCK_UNEVEN when the devices crossed different numbers of ODR
     instants.
@@ -191,9 +206,11 @@ def fleet_block(devices, no_tips, no_carrier, stamps, velocity, acceleration, an
                                        acceleration[i], angular_velocity[i], angular_acceleration[i], gravity[i],
                                        a[8], a[9], a[10], a[11], fout[d], bout[d], extra[d], row)
                 results[d] = result
-                if result & (S_NOT_DONE | S_EVENTS):
+                if result & (S_NOT_DONE | S_WARN):
                     python = True
                     continue
+                if result & S_COUNTS:
+                    add_counts(a[9], counts[d])
                 k = (result >> R_K_SHIFT) & R_K_MASK
                 n_odr = result >> R_ODR_SHIFT
                 if n_odr_all >= 0 and n_odr != n_odr_all:
