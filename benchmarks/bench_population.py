@@ -13,7 +13,8 @@ Three parts, all in one run, on one recorded bag (the ``coning`` scenario, IMU m
    and the 1 -> 2 worker scaling are printed;
 3. **batch-size curve** (``GyroFleet.update_rows`` alone, 1 kHz changing motion): CPU
    microseconds per device-step for fleets of D devices, for D copies of the nominal device
-   (every step in the batched kernel) and for D sampled devices, with the share of sampled
+   (every step in the batched kernel) and for D sampled devices, the latter also through
+   ``GyroFleet.update_block`` (all inputs in one compiled call), with the share of sampled
    device-steps that fell to the numpy engine (near-resonant steps, docs/POPULATIONS.md).
 
 Targets (issue 13): ~170 device-s/s (10 000 devices x 60 s of a 1 kHz bag in <= 1 h on 2
@@ -45,17 +46,22 @@ def _timed(function, *args, **kwargs) -> tuple[float, float, object]:
 
 
 def _batch_curve(nominal, tolerances, calibration, sizes, steps) -> None:
-    from gyro_sim_ros.physics.motion import BaseMotion
+    from gyro_sim_ros.physics.motion import BaseMotion, MotionBlock
     from gyro_sim_ros.population.sampling import sample_device
     from gyro_sim_ros.sensor.fleet import GyroFleet, nominal_calibration
     top = max(sizes)
     sampled = [sample_device(tolerances, nominal, 1, i)[0] for i in range(top)]
-    sets = {"nominal copies": [nominal] * top, "sampled": sampled}
+    sets = {"nominal copies": [nominal] * top, "sampled": sampled, "sampled, block": sampled}
     motions = []
     for j in range(steps + 20):
         t = 1.0 + (j + 1) * 1e-3
         motions.append((t, BaseMotion(angular_velocity=0.3 * np.sin(2 * np.pi * 2 * t + np.array([0.0, 2.0, 4.0])))))
-    print(f"\nbatch-size curve: CPU us per device-step of GyroFleet.update_rows ({steps} steps of 1 ms; {_load()})")
+    stamps = np.array([t for t, _ in motions[20:]])
+    block = MotionBlock.from_motions([m for _, m in motions[20:]])
+    warm = GyroFleet.build([nominal], [0], 1.0, [calibration])        # the block kernel loaded before the clock
+    warm.update_block(stamps[:2], MotionBlock.from_motions([m for _, m in motions[20:22]]))
+    print(f"\nbatch-size curve: CPU us per device-step of GyroFleet.update_rows, and of GyroFleet.update_block "
+          f"(\"block\": all {steps} inputs in one call) ({steps} steps of 1 ms; {_load()})")
     print(f"  {'D':>4} " + " ".join(f"{name:>16}" for name in sets) + "   sampled steps in numpy")
     for size in sizes:
         figures = []
@@ -67,8 +73,11 @@ def _batch_curve(nominal, tolerances, calibration, sizes, steps) -> None:
                 fleet.update_rows(t, motion)
             before = fleet.unbatched_substeps.sum()
             cpu = time.process_time()
-            for t, motion in motions[20:]:
-                fleet.update_rows(t, motion)
+            if name.endswith("block"):
+                fleet.update_block(stamps, block)
+            else:
+                for t, motion in motions[20:]:
+                    fleet.update_rows(t, motion)
             figures.append((time.process_time() - cpu) / steps / size * 1e6)
             if name == "sampled":
                 share = (fleet.unbatched_substeps.sum() - before) / (steps * size)
