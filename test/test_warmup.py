@@ -219,16 +219,12 @@ BLOCK_PATHS = """
 import importlib, sys
 import numpy as np
 from gyro_sim_ros.physics.backend import cached_dispatchers
-from gyro_sim_ros.physics.motion import BaseMotion, MotionBlock
+from gyro_sim_ros.physics.motion import MotionBlock
 from gyro_sim_ros.sensor import GyroTriad, SensorConfig
 from gyro_sim_ros.sensor.calibration import cached_calibration
 from gyro_sim_ros.sensor.fleet import GyroFleet
 from gyro_sim_ros.sensor.warmup import KERNEL_MODULES, exercise_block, exercise_triad
-
-def signatures():
-    return {d.py_func.__name__: len(d.signatures) for m in KERNEL_MODULES
-            for d in cached_dispatchers(vars(importlib.import_module(m)))}
-
+""" + INPUT_PATHS[INPUT_PATHS.index("def signatures"):INPUT_PATHS.index("config = ")] + """
 config = SensorConfig()
 calibration = cached_calibration(config, sys.argv[1]).calibration
 exercise_triad(GyroTriad(config, seed=0, start_time_s=0.0, calibration=calibration))

@@ -64,6 +64,25 @@ def valid_prefix(stamps: np.ndarray, time_s: float) -> int:
     return int(early[0]) if early.size else n
 
 
+def block_ready(triad) -> bool:
+    """Tell whether the block kernels can step ``triad`` (draws in the kernels, closed form possible)."""
+    return bool(triad.chain.path.setup()[4]) and not triad.kernel_path.arenas()[3]
+
+
+def run_valid_prefix(stepper, steps, stamps: np.ndarray, motions: MotionBlock) -> tuple:
+    """Return ``steps(stamps[:n], motions, n)`` for the ``n`` stamps ``stepper`` (a triad or fleet) accepts.
+
+    Then, if a stamp was refused, ``stepper.update_rows`` of it raises its own error (after the
+    inputs before it were stepped, as the loop of ``update_rows`` would).
+    """
+    n = valid_prefix(stamps, stepper.time_s)
+    out = steps(stamps[:n], motions, n)
+    if n < stamps.shape[0]:
+        stepper.update_rows(float(stamps[n]), motions.motion(n))      # raises update_rows' error
+        raise AssertionError("update_rows accepted a stamp valid_prefix refused")
+    return out
+
+
 def held_fields(first, motions: MotionBlock, n: int) -> list[np.ndarray]:
     """Per field (N, 3): row i the motion held up to input i (``first`` for i = 0, then input i - 1).
 
@@ -120,20 +139,12 @@ class TriadBlock:
         self.__init__(state["triad"])
 
     def ready(self) -> bool:
-        """Tell whether the kernel can step the triad (draws in the kernels, closed form possible)."""
-        triad = self.triad
-        fused = triad.chain.path.setup()
-        return bool(fused[4]) and not triad.kernel_path.arenas()[3]
+        """Tell whether the kernel can step the triad."""
+        return block_ready(self.triad)
 
     def run(self, stamps: np.ndarray, motions: MotionBlock) -> tuple:
         """Do ``GyroTriad.update_block`` (``stamps`` (N,) float, checked against ``motions``)."""
-        triad = self.triad
-        n = valid_prefix(stamps, triad.time_s)
-        out = self._steps(stamps[:n], motions, n)
-        if n < stamps.shape[0]:
-            triad.update_rows(float(stamps[n]), motions.motion(n))      # raises update_rows' error
-            raise AssertionError("update_rows accepted a stamp valid_prefix refused")
-        return out
+        return run_valid_prefix(self.triad, self._steps, stamps, motions)
 
     def _steps(self, stamps: np.ndarray, motions: MotionBlock, n: int) -> tuple:
         """Step the first ``n`` inputs (all valid); return update_block's arrays."""

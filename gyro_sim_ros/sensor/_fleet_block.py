@@ -18,9 +18,10 @@ from gyro_sim_ros.sensor._block_kernel import (
     NO_CARRIER,
     NO_TIPS,
     add_counters,
+    block_ready,
     grown,
     held_fields,
-    valid_prefix,
+    run_valid_prefix,
 )
 from gyro_sim_ros.sensor._fleet_kernel import typed_list
 from gyro_sim_ros.sensor._kernel_layout import (
@@ -60,20 +61,11 @@ class FleetBlock:
 
     def ready(self) -> bool:
         """Tell whether every device can be stepped by the batched kernels."""
-        for triad in self.fleet.triads:
-            if not triad.chain.path.setup()[4] or triad.kernel_path.arenas()[3]:
-                return False
-        return True
+        return all(block_ready(triad) for triad in self.fleet.triads)
 
     def run(self, stamps: np.ndarray, motions: MotionBlock) -> tuple:
         """Do ``GyroFleet.update_block`` (``stamps`` (N,) float, checked against ``motions``)."""
-        fleet = self.fleet
-        n = valid_prefix(stamps, fleet.time_s)
-        out = self._steps(stamps[:n], motions, n)
-        if n < stamps.shape[0]:
-            fleet.update_rows(float(stamps[n]), motions.motion(n))      # raises update_rows' error
-            raise AssertionError("update_rows accepted a stamp valid_prefix refused")
-        return out
+        return run_valid_prefix(self.fleet, self._steps, stamps, motions)
 
     def _devices(self):
         """Return the typed list of the devices' ``triad_substep`` arrays (``block_kernels.fleet_block``)."""

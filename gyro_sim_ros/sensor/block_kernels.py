@@ -77,6 +77,21 @@ def substep_edge(start, stamp, j, n_sub):
 
 
 @numba.njit(cache=True)
+def start_input(stamp, ints, times):
+    """Return the sub-steps of the current input (``ints[K_N_SUB]``), found at its start (K_SUB 0).
+
+    There: 0 when ``stamp`` is not after the chain's time (nothing to step), else
+    :func:`substep_count`, and ``times[TB_START]`` the chain's time.
+    """
+    if ints[K_SUB] == 0:
+        ints[K_N_SUB] = 0
+        if stamp > times[TB_TIME]:
+            times[TB_START] = times[TB_TIME]
+            ints[K_N_SUB] = substep_count(stamp - times[TB_TIME], times[TB_LOOP_PERIOD])
+    return ints[K_N_SUB]
+
+
+@numba.njit(cache=True)
 def add_counts(triad_i, counts):
     """Add a sub-step's counts (``triad_i[TI_INCR:]``, C_* entries) to ``counts`` (N_COUNTS,)."""
     for c in range(N_COUNTS):
@@ -104,20 +119,15 @@ def triad_block(arena_f, arena_c, arena_i, flags, spring, inputs, draws, raw, tr
     beams = inputs.shape[1]
     n_inputs = stamps.shape[0]
     max_instants = ints[K_MAX_INSTANTS]
-    period = times[TB_LOOP_PERIOD]
     i = ints[K_INPUT]
     while i < n_inputs:
         stamp = stamps[i]
         if ints[K_SUB] == 0:                          # the input's start: its sub-steps
             ints[K_SEGMENTS] = 0
             ints[K_RAW_AT] = 0
-            ints[K_N_SUB] = 0
-            if stamp > times[TB_TIME]:
-                times[TB_START] = times[TB_TIME]
-                ints[K_N_SUB] = substep_count(stamp - times[TB_TIME], period)
-                if ints[K_N_SUB] > segments.shape[0]:
-                    return BLOCK_SPLIT
-        n_sub = ints[K_N_SUB]
+        n_sub = start_input(stamp, ints, times)
+        if n_sub > segments.shape[0]:
+            return BLOCK_SPLIT
         for j in range(ints[K_SUB], n_sub):
             row = ints[K_ROW]
             if row + max_instants > fout.shape[0]:
@@ -179,16 +189,10 @@ def fleet_block(devices, no_tips, no_carrier, stamps, velocity, acceleration, an
     n_devices = len(devices)
     n_inputs = stamps.shape[0]
     max_instants = ints[K_MAX_INSTANTS]
-    period = times[TB_LOOP_PERIOD]
     i = ints[K_INPUT]
     while i < n_inputs:
         stamp = stamps[i]
-        if ints[K_SUB] == 0:
-            ints[K_N_SUB] = 0
-            if stamp > times[TB_TIME]:
-                times[TB_START] = times[TB_TIME]
-                ints[K_N_SUB] = substep_count(stamp - times[TB_TIME], period)
-        n_sub = ints[K_N_SUB]
+        n_sub = start_input(stamp, ints, times)
         for j in range(ints[K_SUB], n_sub):
             row = ints[K_ROW]
             if row + max_instants > fout.shape[1]:
