@@ -192,3 +192,24 @@ def test_a_calm_block_needs_no_python_per_substep():
     stamps = np.arange(1, 1001) * 1e-3
     _assert_same(block, loop, stamps, _changing(stamps))
     assert not handed_back and block.counters["drive_not_ready"] > 0 and block.drive_ready.all()
+
+
+@pytest.mark.parametrize("fleet", [False, True])
+def test_outputs_grown_in_mid_block_change_nothing(monkeypatch, fleet):
+    """The kernels stop when the reading outputs are full; grown, the block goes on (same readings)."""
+    from gyro_sim_ros.sensor import _block_kernel, _fleet_block
+    from gyro_sim_ros.sensor.fleet import GyroFleet
+    _backend("numba")
+    small = lambda span_s, odr_period_s, max_instants: max_instants + 1     # noqa: E731 (full after 1 sub-step)
+    monkeypatch.setattr(_block_kernel, "output_rows", small)
+    monkeypatch.setattr(_fleet_block, "output_rows", small)
+    block, loop = _pair("numba")
+    stamps = np.arange(1, 301) * 1e-3
+    motions = _changing(stamps)
+    if fleet:
+        block, loop = GyroFleet([block]), GyroFleet([loop])
+        got = block.update_block(stamps, MotionBlock.from_motions(motions))[1][0]
+        want = np.concatenate([loop.update_rows(t, m)[1][0] for t, m in zip(stamps, motions, strict=True)])
+        assert np.array_equal(got, want)
+    else:
+        _assert_same(block, loop, stamps, motions)

@@ -111,6 +111,15 @@ def add_counters(counters: dict, counts: list) -> None:
     counters["drive_not_ready"] += counts[C_NOT_READY]
 
 
+def output_rows(span_s: float, odr_period_s: float, max_instants: int) -> int:
+    """Return the reading rows to make for a block spanning ``span_s``: its ODR instants and one sub-step more.
+
+    (The kernels return BLOCK_FULL before a sub-step without room for ``max_instants``; the
+    caller then grows the outputs.)
+    """
+    return int(max(span_s, 0.0) / odr_period_s) + 2 * max_instants + 2
+
+
 def grown(arrays: tuple, rows: int, used: int, axis: int = 0) -> tuple:
     """Return ``arrays`` with room for ``rows`` along ``axis``, the first ``used`` kept."""
     out = []
@@ -158,7 +167,7 @@ class TriadBlock:
             self.kernels = kernel_module(BLOCK_KERNELS_MODULE, "numba")
         held = held_fields(triad.motion, motions, n)
         span = float(stamps.max()) - triad.time_s if n else 0.0
-        rows = int(max(span, 0.0) / chain.odr_period_s) + n + 2 * path.max_instants + 2
+        rows = output_rows(span, chain.odr_period_s, path.max_instants)
         outputs = (np.empty((rows, N_FIELDS, 3)), np.empty((rows, N_FLAGS, 3), dtype=bool),
                    np.empty((rows, N_EXTRA)), np.empty(rows))
         ends = np.zeros(n, dtype=np.int64)

@@ -21,6 +21,7 @@ from gyro_sim_ros.sensor._block_kernel import (
     block_ready,
     grown,
     held_fields,
+    output_rows,
     run_valid_prefix,
 )
 from gyro_sim_ros.sensor._fleet_kernel import typed_list
@@ -93,7 +94,7 @@ class FleetBlock:
         held = held_fields(first.motion, motions, n)
         devices = self._devices()                     # (made first: it makes the chains' scratch)
         max_instants = max(t.chain.path.max_instants for t in triads)
-        rows = int(max(float(stamps.max()) - fleet.time_s, 0.0) / chain.odr_period_s) + n + 2 * max_instants + 2
+        rows = output_rows(float(stamps.max()) - fleet.time_s, chain.odr_period_s, max_instants)
         outputs = (np.empty((count, rows, N_FIELDS, 3)), np.empty((count, rows, N_FLAGS, 3), dtype=bool),
                    np.empty((count, rows, N_EXTRA)))
         out_stamps = np.empty(rows)
