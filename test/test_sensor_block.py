@@ -213,3 +213,20 @@ def test_outputs_grown_in_mid_block_change_nothing(monkeypatch, fleet):
         assert np.array_equal(got, want)
     else:
         _assert_same(block, loop, stamps, motions)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_blocks_mixed_with_update_rows_and_copied_triads(backend):
+    """update_rows between blocks, and a deepcopy taken after a block, continue as the plain loop."""
+    import copy
+    block, loop = _pair(_backend(backend))
+    stamps = np.arange(1, 201) * 1e-3
+    motions = _changing(stamps)
+    got = [block.update_block(stamps[:60], MotionBlock.from_motions(motions[:60]))[1]]
+    got += [np.array(block.update_rows(t, m)[1]).reshape(-1, 6, 3) for t, m in zip(stamps[60:70], motions[60:70],
+                                                                                   strict=True)]
+    twin = copy.deepcopy(block)
+    for triad in (block, twin):
+        got_rest = triad.update_block(stamps[70:], MotionBlock.from_motions(motions[70:]))[1]
+        assert np.array_equal(np.concatenate(got + [got_rest]), _loop(copy.deepcopy(loop), stamps, motions)[1])
+    assert twin.counters == block.counters
