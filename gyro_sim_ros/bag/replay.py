@@ -125,7 +125,7 @@ def pipeline_of(make_triad: Callable[[float], object], output_rate_hz: float) ->
                          int(round(float(node_default("time_jump_reset_s")) * 1e9)))
 
 
-def _published_variance(pipeline: InputPipeline) -> np.ndarray:
+def published_variance(pipeline: InputPipeline) -> np.ndarray:
     """Return the per-axis rate variance [rad^2/s^2] the outputs publish.
 
     It comes from the first triad, built here and left as the pipeline's spare, so it is
@@ -188,7 +188,7 @@ class ReplayInput:
 
 
 @dataclass(frozen=True)
-class _ReplayOutput:
+class ReplayOutput:
     """The output bag of a replay: its connections and the node's encoders."""
 
     writer: BatchedWriter        # flushed between input messages: a batch holds whole samples
@@ -198,7 +198,7 @@ class _ReplayOutput:
     vector3_encoder: Vector3StampedEncoder
 
     @classmethod
-    def open(cls, writer, source: ReplayInput, rate_variance: np.ndarray) -> _ReplayOutput:
+    def open(cls, writer, source: ReplayInput, rate_variance: np.ndarray) -> ReplayOutput:
         store = typestore()
         copies = {}
         for conn in source.connections + source.others:     # copied through as they are
@@ -325,9 +325,9 @@ def replay_messages(source: ReplayInput, stream, out_path: Path, config, calibra
     truncated input) goes into the summary.
     """
     pipeline = node_pipeline(config, calibration, seed)
-    variance = _published_variance(pipeline)
+    variance = published_variance(pipeline)
     with bag_writer(out_path, source.storage, compression, finalize_on_interrupt) as writer:
-        sink = _ReplayOutput.open(writer, source, variance)
+        sink = ReplayOutput.open(writer, source, variance)
         tally = _run(stream, source, sink, pipeline, progress)
     return tally.summary(str(source.path), str(out_path), source.topic, source.msgtype,
                          pipeline, variance, recovery)
@@ -338,7 +338,7 @@ def check_compression(name: str) -> None:
     mcap_storage.preset(name)
 
 
-def _run(stream, source: ReplayInput, sink: _ReplayOutput, pipeline: InputPipeline,
+def _run(stream, source: ReplayInput, sink: ReplayOutput, pipeline: InputPipeline,
          progress: Callable[[int, int], None] | None) -> ReplayTally:
     """Run every input message: copy it through, push it, write its readings."""
     from gyro_sim_ros.sensor.triad import LargeDeflectionWarning
@@ -387,27 +387,37 @@ def advance_input(source: ReplayInput, pipeline: InputPipeline, data: bytes, log
 
 
 def _write_readings(advance: Advance, log_ns: int, pipeline: InputPipeline,
-                    sink: _ReplayOutput, tally: ReplayTally) -> None:
+                    sink: ReplayOutput, tally: ReplayTally) -> None:
     """Write the readings of one advance, stamped at their ODR instants.
 
     They are logged at the input's log time, so the file stays in log-time order.
     """
-    for stamp_s, fields, (ready, saturated, large) in zip(advance.stamps, advance.floats,
-                                                          advance.flags, strict=True):
-        tally.count_reading(saturated, large)
-        if not rows_finite(fields):
-            tally.non_finite += 1
-            continue
-        stamp_ns = pipeline.stamp_ns(stamp_s)
-        if stamp_ns < 0:
-            continue
-        locked = False not in ready
-        sink.write_reading(log_ns, stamp_ns, fields, locked)
-        if locked:
-            tally.count_published(stamp_ns, fields[0], fields[3])
-        else:
-            tally.unlocked += 1
+    for stamp_s, fields, flags in zip(advance.stamps, advance.floats, advance.flags, strict=True):
+        write_reading(sink, tally, log_ns, pipeline.stamp_ns(stamp_s), fields, flags)
+
+
+def write_reading(sink: ReplayOutput, tally: ReplayTally, log_ns: int, stamp_ns: int,
+                  fields: list, flags: list) -> None:
+    """Count one reading and write it, unless it is not finite or stamped before the epoch.
+
+    ``fields`` and ``flags``: a reading's rows of ``GyroTriad.update_rows``; ``stamp_ns`` its
+    stamp on the input clock (:meth:`InputPipeline.stamp_ns`), logged at ``log_ns``.
+    """
+    ready, saturated, large = flags
+    tally.count_reading(saturated, large)
+    if not rows_finite(fields):
+        tally.non_finite += 1
+        return
+    if stamp_ns < 0:
+        return
+    locked = False not in ready
+    sink.write_reading(log_ns, stamp_ns, fields, locked)
+    if locked:
+        tally.count_published(stamp_ns, fields[0], fields[3])
+    else:
+        tally.unlocked += 1
 
 
 __all__ = ["INPUT_TYPES", "replay_bag", "replay_messages", "ReplayInput", "check_compression",
-           "check_replay_args", "node_default", "node_pipeline", "pipeline_of", "advance_input"]
+           "check_replay_args", "node_default", "node_pipeline", "pipeline_of", "advance_input",
+           "ReplayOutput", "published_variance", "write_reading"]

@@ -11,16 +11,30 @@ the replay's speed, and an interrupt finalizes the one bag.
 
 from __future__ import annotations
 
+import itertools
+import warnings
 from pathlib import Path
 from typing import Callable, Iterator
 
+import numpy as np
+
 from gyro_sim_ros.bag._rosbag2 import prepare_out_dir, sensor_qos
-from gyro_sim_ros.bag.interrupts import deferred_interrupts
+from gyro_sim_ros.bag.interrupts import deferred_interrupts, raise_if_interrupted
 from gyro_sim_ros.bag.mcap_storage import DEFAULT_COMPRESSION
 from gyro_sim_ros.bag.record import RECORD_QOS_DEPTH, SerializedSamples, serialized_samples
-from gyro_sim_ros.bag.replay import ReplayInput, check_compression, replay_messages
-from gyro_sim_ros.bag.summary import ReplaySummary
+from gyro_sim_ros.bag.replay import (
+    ReplayInput,
+    advance_input,
+    check_compression,
+    node_pipeline,
+    published_variance,
+)
+from gyro_sim_ros.bag.summary import ReplaySummary, ReplayTally
 from gyro_sim_ros.bag.topics import START_NS, TRUTH_TOPIC, VECTOR3STAMPED
+from gyro_sim_ros.bag.writer_process import Block, WriterProcess
+
+#: Inputs per block handed to the writer process (0.5 s at 1 kHz): the interrupt latency.
+BLOCK_INPUTS = 500
 
 
 def _connection(conn_id: int, topic: str, msgtype: str):
@@ -28,13 +42,6 @@ def _connection(conn_id: int, topic: str, msgtype: str):
     from rosbags.interfaces import Connection, ConnectionExtRosbag2
     return Connection(conn_id, topic, msgtype, None, "", 0,
                       ConnectionExtRosbag2("cdr", [sensor_qos(RECORD_QOS_DEPTH)]), None)
-
-
-def _stream(samples: SerializedSamples, motion, truth) -> Iterator[tuple]:
-    """Yield (connection, log time, bytes) in the order ``scenario record`` writes them."""
-    for ns, motion_cdr, truth_cdr in samples.samples:
-        yield motion, ns, motion_cdr
-        yield truth, ns, truth_cdr
 
 
 def record_scenario_bag(name: str, out_dir: object, duration_s: float | None = None,
@@ -87,9 +94,55 @@ def record_scenario_bag(name: str, out_dir: object, duration_s: float | None = N
     if calibration is None:
         calibration = calibrate(config)
     with deferred_interrupts():
-        return replay_messages(source, _stream(samples, motion, truth), out_path, config,
-                               calibration, int(seed), progress, compression,
-                               finalize_on_interrupt=True)
+        return _record(source, samples, out_path, config, calibration, int(seed), progress,
+                       compression)
+
+
+def _record(source: ReplayInput, samples: SerializedSamples, out_path: Path, config,
+            calibration, seed: int, progress, compression: str) -> ReplaySummary:
+    """Run the node's pipeline on ``samples`` block by block; the writer process writes the bag."""
+    from gyro_sim_ros.sensor.triad import LargeDeflectionWarning
+    pipeline = node_pipeline(config, calibration, seed)
+    variance = published_variance(pipeline)
+    tally = ReplayTally()
+    with WriterProcess(out_path, source, variance, compression) as writer, \
+            warnings.catch_warnings():
+        warnings.simplefilter("ignore", LargeDeflectionWarning)   # counted instead
+        for chunk in _chunks(samples.samples, BLOCK_INPUTS):
+            writer.send(_block(chunk, source, pipeline, tally))
+            raise_if_interrupted()
+            if progress is not None:
+                progress(tally.inputs, source.message_count)
+        tally.take_readings(writer.finish())
+    return tally.summary(str(source.path), str(out_path), source.topic, source.msgtype,
+                         pipeline, variance)
+
+
+def _chunks(items: Iterator, size: int) -> Iterator[list]:
+    """Yield lists of ``size`` consecutive items (the last one shorter)."""
+    iterator = iter(items)
+    while chunk := list(itertools.islice(iterator, size)):
+        yield chunk
+
+
+def _block(chunk: list, source: ReplayInput, pipeline, tally: ReplayTally) -> Block:
+    """Push a block of serialized samples through the node's pipeline (as the replay does)."""
+    log_ns, motion, truth, ends = [], [], [], []
+    stamps, floats, flags = [], [], []
+    for ns, motion_cdr, truth_cdr in chunk:
+        tally.count_input(ns)
+        advance = advance_input(source, pipeline, motion_cdr, ns, tally)
+        if advance is not None:
+            stamps += [pipeline.stamp_ns(stamp_s) for stamp_s in advance.stamps]
+            floats += advance.floats
+            flags += advance.flags
+        log_ns.append(ns)
+        motion.append(motion_cdr)
+        truth.append(truth_cdr)
+        ends.append(len(stamps))
+    return Block(log_ns, motion, truth, np.array(ends, dtype=np.int64),
+                 np.array(stamps, dtype=np.int64), np.array(floats, dtype=float).reshape(-1, 6, 3),
+                 np.array(flags, dtype=bool).reshape(-1, 3, 3))
 
 
 __all__ = ["record_scenario_bag"]

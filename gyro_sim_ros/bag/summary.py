@@ -162,6 +162,15 @@ class ReplayTally:
             d = rate[i] - true_rate[i]
             self.squared_error[i] += d * d
 
+    def take_readings(self, other: ReplayTally) -> None:
+        """Take the reading counts of ``other``, keeping this tally's input counts.
+
+        ``other`` counted only readings (the one of :mod:`~gyro_sim_ros.bag.writer_process`).
+        """
+        for name in ("readings", "outputs", "unlocked", "non_finite", "saturated",
+                     "large_deflection", "first_stamp_ns", "last_stamp_ns", "squared_error"):
+            setattr(self, name, getattr(other, name))
+
     def summary(self, input_path: str, output_path: str, topic: str, msgtype: str,
                 pipeline, rate_variance, recovery=None) -> ReplaySummary:
         """Return the :class:`ReplaySummary` of the tally and the replay's ``pipeline``.

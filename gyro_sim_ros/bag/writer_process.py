@@ -1,0 +1,216 @@
+"""The one-step record's bag written by a second process: CDR encoding, MCAP, compression.
+
+``gyro-sim bag record`` computes the physics in the main process and hands each block of
+inputs (:class:`Block`: the input and truth CDR, the readings as arrays) through a pipe to a
+child process, which encodes the outputs, tallies the readings and writes the bag
+(:class:`~gyro_sim_ros.bag.replay.ReplayOutput`, the replay's own writer and encoders, in the
+replay's message order). On the 2-core machine the physics runs on one core and the writing on
+the other (docs/PERFORMANCE.md, "Bags").
+
+Lifetime and signals (:class:`WriterProcess`, a context manager):
+
+* the child ignores SIGINT and SIGTERM (a Ctrl-C reaches the whole process group): the main
+  process notes them (:mod:`gyro_sim_ros.bag.interrupts`), stops between two blocks, and the
+  child finalizes the bag with every block sent so far (whole samples) before the interrupt is
+  re-raised;
+* any other error in the main process aborts the child, which removes the half-written bag;
+  an error in the child (a write error: :class:`~gyro_sim_ros.errors.InputError`) is raised in
+  the main process at its next block, the bag removed;
+* the child finalizes the bag and exits when the pipe closes (the main process killed), and
+  is joined (at worst killed) on every way out of the ``with`` block: no orphan process.
+
+The pipe's buffer bounds the blocks in flight: a main process ahead of the writer waits.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import signal
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+
+from gyro_sim_ros.bag._rosbag2 import bag_writer
+from gyro_sim_ros.bag.replay import ReplayInput, ReplayOutput, write_reading
+from gyro_sim_ros.bag.summary import ReplayTally
+from gyro_sim_ros.errors import InputError
+
+#: How long the main process waits for the child to finish the bag [s].
+_JOIN_TIMEOUT_S = 120.0
+_ABORT = "abort"
+
+
+class Block(NamedTuple):
+    """Consecutive inputs of a one-step record and the readings they produced.
+
+    Attributes
+    ----------
+    log_ns : list of int (N,)
+        The inputs' log times [ns].
+    motion, truth : list of bytes (N,)
+        Their base-motion and truth CDR.
+    ends : ndarray of int (N,)
+        Input i produced readings ``ends[i-1]:ends[i]`` (``ends[-1]`` = R).
+    stamps_ns : ndarray of int64 (R,)
+        The readings' stamps on the input clock [ns].
+    floats : ndarray (R, 6, 3)
+        Their float rows (``GyroTriad.update_rows``: rate, in-phase, quadrature, true rate,
+        drive and sense amplitudes).
+    flags : ndarray of bool (R, 3, 3)
+        Their flag rows (drive ready, saturated, large deflection).
+    """
+
+    log_ns: list
+    motion: list
+    truth: list
+    ends: np.ndarray
+    stamps_ns: np.ndarray
+    floats: np.ndarray
+    flags: np.ndarray
+
+
+def write_block(sink: ReplayOutput, tally: ReplayTally, motion_conn, truth_conn, block: Block) -> None:
+    """Write ``block`` as the replay loop writes its inputs: input, its readings, then the truth."""
+    stamps, floats, flags = block.stamps_ns.tolist(), block.floats.tolist(), block.flags.tolist()
+    start = 0
+    for log_ns, motion, truth, end in zip(block.log_ns, block.motion, block.truth,
+                                          block.ends.tolist(), strict=True):
+        sink.copy_input(motion_conn, log_ns, motion)
+        for r in range(start, end):
+            write_reading(sink, tally, log_ns, stamps[r], floats[r], flags[r])
+        sink.copy_input(truth_conn, log_ns, truth)
+        start = end
+    sink.writer.flush()
+
+
+class _AbortError(Exception):
+    """The main process gave up: the bag is removed."""
+
+
+def _child(conn, out_path: Path, source: ReplayInput, variance: np.ndarray,
+           compression: str) -> None:
+    """Write the blocks received until the end (None), an abort or EOF (the child process)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    tally = ReplayTally()
+    try:
+        with bag_writer(out_path, source.storage, compression) as writer:
+            sink = ReplayOutput.open(writer, source, variance)
+            motion_conn, truth_conn = source.connections[0], source.others[0]
+            while True:
+                try:
+                    block = conn.recv()
+                except EOFError:            # the main process is gone: keep what it sent
+                    break
+                if block is None:
+                    break
+                if block == _ABORT:
+                    raise _AbortError()
+                write_block(sink, tally, motion_conn, truth_conn, block)
+        result = ("done", tally)
+    except _AbortError:
+        result = ("aborted", None)
+    except BaseException as exc:            # reported to the main process, which raises it
+        result = ("error", exc if isinstance(exc, InputError) else
+                  RuntimeError(f"bag writer process: {type(exc).__name__}: {exc}"))
+    try:
+        conn.send(result)
+    except OSError:
+        pass
+    conn.close()
+
+
+class WriterProcess:
+    """A child process writing a one-step record's bag from :class:`Block` s (module docstring).
+
+    Parameters
+    ----------
+    out_path : Path
+        The bag folder (from ``prepare_out_dir``).
+    source : ReplayInput
+        The scenario's input (one motion connection, the truth its one other).
+    variance : ndarray (3,)
+        The published rate variance (the Imu covariance).
+    compression : str
+        MCAP chunk compression preset.
+    """
+
+    def __init__(self, out_path: Path, source: ReplayInput, variance: np.ndarray,
+                 compression: str) -> None:
+        context = multiprocessing.get_context("fork")      # the modules are loaded already
+        self.conn, child_conn = context.Pipe()
+        self.process = context.Process(target=_child, name="gyro-sim-bag-writer", daemon=True,
+                                       args=(child_conn, out_path, source, variance, compression))
+        self.process.start()
+        child_conn.close()
+
+    def send(self, block: Block) -> None:
+        """Hand ``block`` to the child; raise its error if it stopped."""
+        if self.conn.poll():
+            self._raise_result()
+        try:
+            self.conn.send(block)
+        except OSError:                     # the child is gone
+            self._raise_result()
+
+    def finish(self) -> ReplayTally:
+        """Let the child finalize the bag; return the tally of the readings it wrote."""
+        return self._end(None)
+
+    def abort(self) -> None:
+        """Let the child remove the bag."""
+        self._end(_ABORT)
+
+    def _end(self, message) -> ReplayTally | None:
+        try:
+            self.conn.send(message)
+        except OSError:
+            pass
+        try:
+            return self._raise_result()
+        finally:
+            self.close()
+
+    def _raise_result(self) -> ReplayTally | None:
+        """Return the child's tally (done, aborted: None), or raise its error."""
+        if not self.conn.poll(_JOIN_TIMEOUT_S):
+            raise InputError("the bag writer process did not answer")
+        try:
+            kind, value = self.conn.recv()
+        except EOFError:
+            raise InputError("the bag writer process ended without finishing the bag") from None
+        if kind == "error":
+            raise value
+        return value
+
+    def close(self) -> None:
+        """Join the child (terminate, then kill it, if it does not end)."""
+        self.conn.close()
+        self.process.join(_JOIN_TIMEOUT_S)
+        if self.process.is_alive():
+            self.process.terminate()
+            self.process.join(5.0)
+        if self.process.is_alive():
+            self.process.kill()
+            self.process.join()
+
+    def __enter__(self) -> WriterProcess:
+        return self
+
+    def __exit__(self, kind, exc, traceback) -> None:
+        """On an interrupt finalize the bag, on another error remove it; always join the child."""
+        if kind is None:
+            self.close()                    # finished already, or nothing to finish
+        elif issubclass(kind, KeyboardInterrupt):
+            self.finish()
+        elif self.process.is_alive():
+            try:
+                self.abort()
+            except Exception:               # the first error is the one to raise
+                self.close()
+        else:
+            self.close()
+
+
+__all__ = ["Block", "WriterProcess", "write_block"]
