@@ -22,8 +22,10 @@ from __future__ import annotations
 import dataclasses
 from typing import Callable, NamedTuple
 
+import numpy as np
+
 from gyro_sim_ros.motion_input import GravityMode, MotionEstimator, MotionLimits, Mounting, RawSample, Rejection
-from gyro_sim_ros.physics.motion import BaseMotion
+from gyro_sim_ros.physics.motion import BaseMotion, MotionBlock
 
 #: Model time of the first sample after a start or a reset [ns].
 MODEL_T0_NS = 1_000_000_000
@@ -162,12 +164,39 @@ class InputPipeline:
         """Return the input-clock stamp [ns] of model time ``model_t``."""
         return self.origin_ns + int(round(model_t * 1e9))
 
+    def plain_time(self, ns: int) -> float | None:
+        """Return the model time [s] of stamp ``ns`` if it is the plain case, else None.
+
+        Plain: the triad runs and ``ns`` (> 0) neither jumps back (a reset) nor steps further
+        than ``max_step_s`` (a skip), so :meth:`push` does only the estimator and the triad step.
+        No state changes.
+        """
+        last_ns = self.last_accepted_ns
+        if self.triad is None or last_ns is None or ns <= 0 or ns < last_ns - self.jump_ns:
+            return None
+        model_t = (ns - self.origin_ns) / 1e9
+        return None if model_t - self.last_model_t > self.max_step_s else model_t
+
     def push(self, raw: RawSample, ns: int) -> Advance | Rejection:
         """Take one input sample stamped ``ns``.
 
         Returns a :class:`Rejection` (state unchanged but for a reset the stamp caused), or the
         :class:`Advance` of the triad to it.
         """
+        model_t = self.plain_time(ns)
+        if model_t is None:
+            return self._push_general(raw, ns)
+        result = self.estimator.push(raw, stamp_s=model_t)
+        if type(result) is Rejection:
+            return result
+        self._note_period(model_t)
+        held = self.held_motion
+        stamps, floats, flags = self.triad.update_rows(model_t, result.motion)
+        self._commit(ns, model_t, result.motion)
+        return Advance(stamps, floats, flags, model_t, held, False)
+
+    def _push_general(self, raw: RawSample, ns: int) -> Advance | Rejection:
+        """Do :meth:`push` for a start, a reset, a skip or a stamp <= 0."""
         model_t = self.model_time(ns)
         last_t = self.last_model_t
         skip_ns = 0
@@ -189,21 +218,124 @@ class InputPipeline:
             self.skipped_ns += skip_ns
             if self.on_skip is not None:
                 self.on_skip(skip_ns)
-        if last_t is not None:
-            dt = model_t - last_t
-            self.period_ema = dt if self.period_ema == 0.0 else \
-                self.period_ema + 0.01 * (dt - self.period_ema)
+        self._note_period(model_t)
         motion = result.motion
         new_triad = self.triad is None
         if new_triad:
             self.triad = self._start_triad(model_t)
         held = self.held_motion
         stamps, floats, flags = self.triad.update_rows(model_t, motion)
+        self._commit(ns, model_t, motion)
+        return Advance(stamps, floats, flags, model_t, held, new_triad)
+
+    def _note_period(self, model_t: float) -> None:
+        """Take the step to accepted model time ``model_t`` into :attr:`period_ema`."""
+        last_t = self.last_model_t
+        if last_t is not None:
+            dt = model_t - last_t
+            self.period_ema = dt if self.period_ema == 0.0 else \
+                self.period_ema + 0.01 * (dt - self.period_ema)
+
+    def _commit(self, ns: int, model_t: float, motion: BaseMotion) -> None:
+        """Remember the accepted sample (stamp ``ns``, model time, motion) once the triad has it."""
         self.held_motion = motion
         self.last_accepted_ns = ns
         self.last_model_t = model_t
-        return Advance(stamps, floats, flags, model_t, held, new_triad)
+
+    def push_block(self, samples: list,
+                   push_one: Callable[[RawSample, int], Advance | None] | None = None) -> BlockAdvance:
+        """Take a block of input samples: the readings of :meth:`push` of each, in one result.
+
+        Parameters
+        ----------
+        samples : list of (RawSample or None, int)
+            The samples and their stamps [ns]; None: an input that never reached the pipeline
+            (it did not decode): no readings.
+        push_one : callable or None
+            ``push_one(raw, ns)`` -> an Advance, or None (rejected, failed): how a sample that
+            is not the plain case (:meth:`plain_time`) is pushed; default :meth:`push`.
+
+        The plain samples go through the estimator one by one, as in :meth:`push`, and their
+        motions to the triad in runs (``update_block``: the same readings as ``update_rows``
+        per sample); any other sample ends the run and goes through ``push_one``. So the
+        readings, stamps, counts and the state afterwards are those of pushing the samples one
+        by one; a plain sample cannot make the triad raise (its model time is past the triad's,
+        the estimator having accepted it), so a run never stops half-way.
+
+        Returns
+        -------
+        BlockAdvance
+        """
+        push_one = push_one or self._push_or_none
+        counts = [0] * len(samples)
+        parts: list[tuple] = []
+        run_t: list[float] = []
+        run_motions: list[BaseMotion] = []
+        run_inputs: list[int] = []
+
+        def flush() -> None:
+            if run_t:
+                stamps, floats, flags, ends = self.triad.update_block(
+                    run_t, MotionBlock.from_motions(run_motions))
+                parts.append((self._stamps_ns(stamps), floats, flags))
+                for i, n in zip(run_inputs, np.diff(ends, prepend=0).tolist(), strict=True):
+                    counts[i] = n
+                run_t.clear()
+                run_motions.clear()
+                run_inputs.clear()
+        for i, (raw, ns) in enumerate(samples):
+            if raw is None:
+                continue
+            model_t = self.plain_time(ns)
+            if model_t is None:
+                flush()
+                advance = push_one(raw, ns)
+                if advance is not None and advance.stamps:
+                    parts.append((self._stamps_ns(advance.stamps), np.array(advance.floats, dtype=float),
+                                  np.array(advance.flags, dtype=bool)))
+                    counts[i] = len(advance.stamps)
+                continue
+            result = self.estimator.push(raw, stamp_s=model_t)
+            if type(result) is Rejection:
+                continue
+            self._note_period(model_t)
+            self._commit(ns, model_t, result.motion)
+            run_t.append(model_t)
+            run_motions.append(result.motion)
+            run_inputs.append(i)
+        flush()
+        return BlockAdvance.of(parts, counts)
+
+    def _push_or_none(self, raw: RawSample, ns: int) -> Advance | None:
+        result = self.push(raw, ns)
+        return None if type(result) is Rejection else result
+
+    def _stamps_ns(self, stamps_s) -> np.ndarray:
+        """:meth:`stamp_ns` of every stamp [s] (round half to even, as Python's ``round``)."""
+        return self.origin_ns + np.rint(np.asarray(stamps_s, dtype=float) * 1e9).astype(np.int64)
 
 
-__all__ = ["Advance", "InputPipeline", "MODEL_T0_NS", "estimator_from_parameters",
+class BlockAdvance(NamedTuple):
+    """The readings of a block of samples (:meth:`InputPipeline.push_block`)."""
+
+    #: The readings' stamps on the input clock (:meth:`InputPipeline.stamp_ns`) (R,) [ns].
+    stamps_ns: np.ndarray
+    #: Their float rows (R, 6, 3) and flag rows (R, 3, 3), as ``GyroTriad.update_block``'s.
+    floats: np.ndarray
+    flags: np.ndarray
+    #: Sample i made readings ``ends[i-1]:ends[i]`` (N,).
+    ends: np.ndarray
+
+    @classmethod
+    def of(cls, parts: list, counts: list) -> BlockAdvance:
+        """Join the (stamps_ns, floats, flags) parts, in sample order, made by ``counts`` per sample."""
+        if not parts:
+            parts = [(np.zeros(0, np.int64), np.zeros((0, 6, 3)), np.zeros((0, 3, 3), bool))]
+        return cls(np.concatenate([p[0] for p in parts]),
+                   np.concatenate([np.reshape(p[1], (-1, 6, 3)) for p in parts]),
+                   np.concatenate([np.reshape(p[2], (-1, 3, 3)) for p in parts]),
+                   np.cumsum(np.array(counts, dtype=np.int64)))
+
+
+__all__ = ["Advance", "BlockAdvance", "InputPipeline", "MODEL_T0_NS", "estimator_from_parameters",
            "limits_from_parameters", "rows_finite"]

@@ -367,17 +367,29 @@ def _run(stream, source: ReplayInput, sink: ReplayOutput, pipeline: InputPipelin
 
 
 def advance_input(source: ReplayInput, pipeline: InputPipeline, data: bytes, log_ns: int,
-             tally: ReplayTally) -> Advance | None:
+                  tally: ReplayTally) -> Advance | None:
     """Decode one input and push it: the triad's advance, or None if it was rejected.
 
     Rejections are counted here (decoding, processing errors) or by the estimator. As in
     the node, no single message can end the replay.
     """
+    decoded = decode_input(source, data, log_ns, tally)
+    return None if decoded is None else push_input(pipeline, decoded[1], decoded[0], tally)
+
+
+def decode_input(source: ReplayInput, data: bytes, log_ns: int,
+                 tally: ReplayTally) -> tuple[int, RawSample] | None:
+    """Return (stamp [ns], RawSample) of one input, or None (counted) if it does not decode."""
     try:
-        ns, raw = source.decode(data, log_ns)
+        return source.decode(data, log_ns)
     except Exception:               # malformed CDR
         tally.reject(CONVERSION_ERROR)
         return None
+
+
+def push_input(pipeline: InputPipeline, raw: RawSample, ns: int,
+               tally: ReplayTally) -> Advance | None:
+    """Push one decoded input: the advance, or None if rejected (or it raised: counted)."""
     try:
         result = pipeline.push(raw, ns)
     except Exception:
@@ -420,4 +432,4 @@ def write_reading(sink: ReplayOutput, tally: ReplayTally, log_ns: int, stamp_ns:
 
 __all__ = ["INPUT_TYPES", "replay_bag", "replay_messages", "ReplayInput", "check_compression",
            "check_replay_args", "node_default", "node_pipeline", "pipeline_of", "advance_input",
-           "ReplayOutput", "published_variance", "write_reading"]
+           "ReplayOutput", "published_variance", "write_reading", "decode_input", "push_input"]

@@ -16,18 +16,17 @@ import warnings
 from pathlib import Path
 from typing import Callable, Iterator
 
-import numpy as np
-
 from gyro_sim_ros.bag._rosbag2 import prepare_out_dir, sensor_qos
 from gyro_sim_ros.bag.interrupts import deferred_interrupts, raise_if_interrupted
 from gyro_sim_ros.bag.mcap_storage import DEFAULT_COMPRESSION
 from gyro_sim_ros.bag.record import RECORD_QOS_DEPTH, SerializedSamples, serialized_samples
 from gyro_sim_ros.bag.replay import (
     ReplayInput,
-    advance_input,
     check_compression,
+    decode_input,
     node_pipeline,
     published_variance,
+    push_input,
 )
 from gyro_sim_ros.bag.summary import ReplaySummary, ReplayTally
 from gyro_sim_ros.bag.topics import START_NS, TRUTH_TOPIC, VECTOR3STAMPED
@@ -126,23 +125,20 @@ def _chunks(items: Iterator, size: int) -> Iterator[list]:
 
 
 def _block(chunk: list, source: ReplayInput, pipeline, tally: ReplayTally) -> Block:
-    """Push a block of serialized samples through the node's pipeline (as the replay does)."""
-    log_ns, motion, truth, ends = [], [], [], []
-    stamps, floats, flags = [], [], []
-    for ns, motion_cdr, truth_cdr in chunk:
+    """Push a block of serialized samples through the node's pipeline (as the replay does).
+
+    Decoded one by one by the node's decoder, then :meth:`InputPipeline.push_block`, whose
+    samples that are not the plain case go through the replay's own per-input push.
+    """
+    decoded = []
+    for ns, motion_cdr, _ in chunk:
         tally.count_input(ns)
-        advance = advance_input(source, pipeline, motion_cdr, ns, tally)
-        if advance is not None:
-            stamps += [pipeline.stamp_ns(stamp_s) for stamp_s in advance.stamps]
-            floats += advance.floats
-            flags += advance.flags
-        log_ns.append(ns)
-        motion.append(motion_cdr)
-        truth.append(truth_cdr)
-        ends.append(len(stamps))
-    return Block(log_ns, motion, truth, np.array(ends, dtype=np.int64),
-                 np.array(stamps, dtype=np.int64), np.array(floats, dtype=float).reshape(-1, 6, 3),
-                 np.array(flags, dtype=bool).reshape(-1, 3, 3))
+        sample = decode_input(source, motion_cdr, ns, tally)
+        decoded.append((None, ns) if sample is None else (sample[1], sample[0]))
+    readings = pipeline.push_block(decoded, lambda raw, ns: push_input(pipeline, raw, ns, tally))
+    log_ns, motion, truth = (list(column) for column in zip(*chunk, strict=True))
+    return Block(log_ns, motion, truth, readings.ends, readings.stamps_ns, readings.floats,
+                 readings.flags)
 
 
 __all__ = ["record_scenario_bag"]

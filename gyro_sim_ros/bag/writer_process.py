@@ -88,11 +88,12 @@ class _AbortError(Exception):
     """The main process gave up: the bag is removed."""
 
 
-def _child(conn, out_path: Path, source: ReplayInput, variance: np.ndarray,
+def _child(conn, parent_end, out_path: Path, source: ReplayInput, variance: np.ndarray,
            compression: str) -> None:
     """Write the blocks received until the end (None), an abort or EOF (the child process)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    parent_end.close()          # forked with it: else the pipe never ends when the main process dies
     tally = ReplayTally()
     try:
         with bag_writer(out_path, source.storage, compression) as writer:
@@ -141,7 +142,8 @@ class WriterProcess:
         context = multiprocessing.get_context("fork")      # the modules are loaded already
         self.conn, child_conn = context.Pipe()
         self.process = context.Process(target=_child, name="gyro-sim-bag-writer", daemon=True,
-                                       args=(child_conn, out_path, source, variance, compression))
+                                       args=(child_conn, self.conn, out_path, source, variance,
+                                             compression))
         self.process.start()
         child_conn.close()
 
