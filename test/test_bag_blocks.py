@@ -247,3 +247,50 @@ def test_signals_finalize_the_bag_and_leave_no_process(tmp_path, signum):
                       for t in info["topics_with_message_count"]}
     assert counts["/base_motion"] == counts["/scenario/angular_acceleration"] > 500
     assert counts["/gyro/true_rate"] > 0
+
+
+@pytest.mark.parametrize("message_type", ["twist_stamped", "imu", "odometry"])
+def test_block_inputs_are_the_decoders_and_the_templates_bytes(message_type):
+    from gyro_sim_ros.bag.record import serialized_samples
+    from gyro_sim_ros.bag.replay import INPUT_TYPES
+    from gyro_sim_ros.bag.scenario_blocks import BlockEncoder, input_blocks, raw_samples
+    from gyro_sim_ros.bag.topics import MESSAGE_TYPES
+    args = ("multirotor_hover", 1000.0, 0.9, message_type, "imu_base", "/motion", START_NS, 5)
+    per_sample = list(serialized_samples(*args).samples)
+    scenario_input = input_blocks(*args, size=128)           # blocks cut inside the 4096 chunks
+    encoder = BlockEncoder(message_type, "imu_base")
+    got_raw, got_motion, got_truth, stamps = [], [], [], []
+    for block in scenario_input.blocks:
+        got_raw += raw_samples(message_type, "imu_base", block)
+        motion, truth = encoder.encode(block)
+        got_motion += motion
+        got_truth += truth
+        stamps += block.log_ns
+    assert stamps == [ns for ns, _, _ in per_sample]
+    assert got_motion == [m for _, m, _ in per_sample]        # the same bytes
+    assert got_truth == [t for _, _, t in per_sample]
+    decode = INPUT_TYPES[MESSAGE_TYPES[message_type]]
+    decoded = [decode(m) for _, m, _ in per_sample]
+    assert [ns for _, ns in got_raw] == [ns for ns, _ in decoded]
+
+    def bits(raw):                 # every float by its bytes (signed zeros too), the rest as is
+        return tuple(v if not isinstance(v, tuple) else np.array(v).tobytes()
+                     for v in (raw.stamp_s, raw.angular_velocity, raw.linear_velocity,
+                               raw.specific_force, raw.orientation, raw.frame_id))
+    assert [bits(r) for r, _ in got_raw] == [bits(r) for _, r in decoded]
+
+
+def test_template_encode_many_is_encode_per_row():
+    import struct
+
+    from gyro_sim_ros.bag.record import motion_template
+    template = motion_template("imu", "base_link")
+    rng = np.random.default_rng(3)
+    values = rng.normal(size=(50, 10)) * 10.0 ** rng.integers(-300, 300, size=(50, 10))
+    values[0, :3] = [-0.0, math.inf, math.nan]
+    sec = rng.integers(0, 2**31, 50)
+    nanosec = rng.integers(0, 10**9, 50)
+    assert template.encode_many(sec, nanosec, values) == [
+        template.encode(int(s), int(n), v.tolist()) for s, n, v in zip(sec, nanosec, values, strict=True)]
+    with pytest.raises(struct.error):
+        template.encode_many(np.array([2**31]), np.array([0]), values[:1])

@@ -18,6 +18,8 @@ import operator
 import struct
 from typing import Callable
 
+import numpy as np
+
 _SENTINEL_SEC = 0x1234_5678
 _SENTINEL_NANOSEC = 0x2345_6789
 
@@ -54,6 +56,7 @@ class TemplateEncoder:
                   (_place(data, struct.pack("<I", _SENTINEL_NANOSEC)), "I", -1)]
         places += [(_place(data, struct.pack("<d", s)), "d", i) for i, s in enumerate(sentinels)]
         places.sort()
+        self._bytes, self._places = data, places
         fmt, self._order, at = ["<"], [], 0
         self._literals: list[bytes] = []
         for offset, code, index in places:
@@ -77,6 +80,29 @@ class TemplateEncoder:
     def encode(self, sec: int, nanosec: int, values) -> bytes:
         """Return the bytes ``serialize_cdr(build(sec, nanosec, values))`` gives."""
         return self._pack(*self._pick((sec, nanosec, *values, *self._literals)))
+
+
+    def encode_many(self, sec: np.ndarray, nanosec: np.ndarray, values: np.ndarray) -> list[bytes]:
+        """Return :meth:`encode` of each row: ``sec``, ``nanosec`` (N,), ``values`` (N, n_values).
+
+        The same bytes, made by numpy for the block: the sentinel message repeated, each
+        varying field overwritten in place (float64, int32 and uint32 little endian, as the
+        ``struct`` codes). Raises ``struct.error`` for a ``sec`` or ``nanosec`` out of range,
+        as :meth:`encode` does.
+        """
+        sec, nanosec = np.asarray(sec, dtype=np.int64), np.asarray(nanosec, dtype=np.int64)
+        values = np.asarray(values, dtype=float).reshape(len(sec), -1)
+        if len(sec) and not (-2**31 <= sec.min() and sec.max() < 2**31
+                             and 0 <= nanosec.min() and nanosec.max() < 2**32):
+            raise struct.error("sec or nanosec out of the int32 / uint32 range")
+        size = len(self._bytes)
+        rows = np.tile(np.frombuffer(self._bytes, dtype=np.uint8), (len(sec), 1))
+        columns = {"i": sec.astype("<i4"), "I": nanosec.astype("<u4")}
+        for offset, code, index in self._places:
+            column = columns[code] if code in columns else values[:, index].astype("<f8")
+            rows[:, offset:offset + column.itemsize] = column.view(np.uint8).reshape(len(sec), -1)
+        data = rows.tobytes()
+        return [data[at:at + size] for at in range(0, len(data), size)]
 
 
 def _place(data: bytes, pattern: bytes) -> int:

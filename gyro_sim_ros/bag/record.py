@@ -165,7 +165,7 @@ _MESSAGE_BUILDERS = {
 }
 
 
-class _WorldPosition:
+class WorldPosition:
     """Trapezoidal integral of the world-frame velocity R(q) V [m]: the Odometry position.
 
     (0, 0, 0) at the first sample.
@@ -189,7 +189,7 @@ class _WorldPosition:
 
 #: The state fields a base-motion message carries, in the order of its template's values
 #: (Odometry: the position first).
-_TEMPLATE_FIELDS = {
+TEMPLATE_FIELDS = {
     "twist_stamped": ("linear_velocity", "angular_velocity"),
     "imu": ("orientation", "angular_velocity", "specific_force"),
     "odometry": ("orientation", "linear_velocity", "angular_velocity"),
@@ -198,29 +198,30 @@ _FIELD_SIZES = {"orientation": 4}
 
 
 def _state_of(message_type: str, values) -> tuple:
-    """Return (a state-like object, position) holding ``values`` as :data:`_TEMPLATE_FIELDS` orders them."""
+    """Return (a state-like object, position) holding ``values`` as :data:`TEMPLATE_FIELDS` orders them."""
     from types import SimpleNamespace
     at, position = 0, None
     if message_type == "odometry":
         at, position = 3, values[:3]
     fields = {}
-    for name in _TEMPLATE_FIELDS[message_type]:
+    for name in TEMPLATE_FIELDS[message_type]:
         size = _FIELD_SIZES.get(name, 3)
         fields[name] = values[at:at + size]
         at += size
     return SimpleNamespace(**fields), position
 
 
-def _motion_encoder(message_type: str, frame_id: str):
-    """Return ``encode(state, ns, position) -> bytes``: the base-motion message's CDR, fast.
+def motion_template(message_type: str, frame_id: str):
+    """Return the :class:`~gyro_sim_ros.bag.cdr_templates.TemplateEncoder` of the base-motion message.
 
-    The bytes of ``serialize_cdr`` of the message :data:`_MESSAGE_BUILDERS` builds
-    (:class:`~gyro_sim_ros.bag.cdr_templates.TemplateEncoder`).
+    Its values: the :data:`TEMPLATE_FIELDS` of ``message_type`` in order (Odometry: the
+    position first); the bytes of ``serialize_cdr`` of the message :data:`_MESSAGE_BUILDERS`
+    builds.
     """
     from gyro_sim_ros.bag.cdr_templates import TemplateEncoder
     types = typestore().types
     build_message = _MESSAGE_BUILDERS[message_type]
-    names = _TEMPLATE_FIELDS[message_type]
+    names = TEMPLATE_FIELDS[message_type]
 
     def build(sec, nanosec, values):
         header = types["std_msgs/msg/Header"](stamp=types["builtin_interfaces/msg/Time"](
@@ -228,7 +229,13 @@ def _motion_encoder(message_type: str, frame_id: str):
         state, position = _state_of(message_type, values)
         return build_message(state, header, position)
     n_values = sum(_FIELD_SIZES.get(name, 3) for name in names) + (3 if message_type == "odometry" else 0)
-    template = TemplateEncoder(build, MESSAGE_TYPES[message_type], n_values)
+    return TemplateEncoder(build, MESSAGE_TYPES[message_type], n_values)
+
+
+def _motion_encoder(message_type: str, frame_id: str):
+    """Return ``encode(state, ns, position) -> bytes``: the base-motion message's CDR, fast."""
+    template = motion_template(message_type, frame_id)
+    names = TEMPLATE_FIELDS[message_type]
 
     def encode(state, ns: int, position) -> bytes:
         values = [] if position is None else list(position)
@@ -239,8 +246,8 @@ def _motion_encoder(message_type: str, frame_id: str):
     return encode
 
 
-def _truth_encoder(frame_id: str):
-    """Return ``encode(state, ns) -> bytes``: the truth Vector3Stamped's CDR, fast."""
+def truth_template(frame_id: str):
+    """Return the TemplateEncoder of the truth Vector3Stamped (values: the angular acceleration)."""
     from gyro_sim_ros.bag.cdr_templates import TemplateEncoder
     types = typestore().types
 
@@ -248,7 +255,12 @@ def _truth_encoder(frame_id: str):
         header = types["std_msgs/msg/Header"](stamp=types["builtin_interfaces/msg/Time"](
             sec=sec, nanosec=nanosec), frame_id=frame_id)
         return types[VECTOR3STAMPED](header=header, vector=_vector3(values))
-    template = TemplateEncoder(build, VECTOR3STAMPED, 3)
+    return TemplateEncoder(build, VECTOR3STAMPED, 3)
+
+
+def _truth_encoder(frame_id: str):
+    """Return ``encode(state, ns) -> bytes``: the truth Vector3Stamped's CDR, fast."""
+    template = truth_template(frame_id)
 
     def encode(state, ns: int) -> bytes:
         sec, nanosec = divmod(ns, NS_PER_S)
@@ -347,9 +359,8 @@ def serialized_samples(name: str, rate_hz: float = 1000.0, duration_s: float | N
     Same arguments and checks as :func:`record_scenario`.
     """
     from gyro_sim_ros import scenarios
-    _check_record_args(rate_hz, duration_s, message_type, frame_id, topic, start_ns)
-    _check_scenario_seed(scenario_seed)
-    scenario = scenarios.get_scenario(name, seed=scenario_seed)
+    scenario = checked_scenario(name, rate_hz, duration_s, message_type, frame_id, topic,
+                                start_ns, scenario_seed)
     states = scenarios.iter_scenario(scenario, float(rate_hz), duration_s)  # t_k = k / rate
     rate = Fraction(float(rate_hz))
     stamps = (start_ns + stamp_grid(k, rate) for k in itertools.count())
@@ -359,12 +370,21 @@ def serialized_samples(name: str, rate_hz: float = 1000.0, duration_s: float | N
     encode_truth = _truth_encoder(frame_id)
 
     def serialize() -> Iterator[tuple]:
-        odometry = _WorldPosition() if message_type == "odometry" else None
+        odometry = WorldPosition() if message_type == "odometry" else None
         for state, ns in zip(states, stamps, strict=False):     # stamps: unbounded
             position = None if odometry is None else odometry.advance(state, ns)
             yield ns, encode_motion(state, ns, position), encode_truth(state, ns)
     return SerializedSamples(topic, msgtype, max(1, int(length_s * float(rate_hz)) + 1),
                              serialize())
+
+
+def checked_scenario(name: str, rate_hz: float, duration_s: float | None, message_type: str,
+                     frame_id: str, topic: str, start_ns: int, scenario_seed: int | None):
+    """Check :func:`record_scenario`'s arguments; return the scenario (InputError otherwise)."""
+    from gyro_sim_ros import scenarios
+    _check_record_args(rate_hz, duration_s, message_type, frame_id, topic, start_ns)
+    _check_scenario_seed(scenario_seed)
+    return scenarios.get_scenario(name, seed=scenario_seed)
 
 
 def _write_scenario(writer, samples: SerializedSamples,
@@ -389,4 +409,5 @@ def _write_scenario(writer, samples: SerializedSamples,
 
 
 __all__ = ["record_scenario", "stamp_grid", "serialized_samples", "SerializedSamples",
-           "RECORD_QOS_DEPTH"]
+           "RECORD_QOS_DEPTH", "TEMPLATE_FIELDS", "WorldPosition", "checked_scenario",
+           "motion_template", "truth_template"]

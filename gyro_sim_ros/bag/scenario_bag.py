@@ -11,23 +11,22 @@ the replay's speed, and an interrupt finalizes the one bag.
 
 from __future__ import annotations
 
-import itertools
 import warnings
 from pathlib import Path
-from typing import Callable, Iterator
+from typing import Callable
 
 from gyro_sim_ros.bag._rosbag2 import prepare_out_dir, sensor_qos
 from gyro_sim_ros.bag.interrupts import deferred_interrupts, raise_if_interrupted
 from gyro_sim_ros.bag.mcap_storage import DEFAULT_COMPRESSION
-from gyro_sim_ros.bag.record import RECORD_QOS_DEPTH, SerializedSamples, serialized_samples
+from gyro_sim_ros.bag.record import RECORD_QOS_DEPTH
 from gyro_sim_ros.bag.replay import (
     ReplayInput,
     check_compression,
-    decode_input,
     node_pipeline,
     published_variance,
     push_input,
 )
+from gyro_sim_ros.bag.scenario_blocks import BlockEncoder, InputBlock, ScenarioInput, input_blocks, raw_samples
 from gyro_sim_ros.bag.summary import ReplaySummary, ReplayTally
 from gyro_sim_ros.bag.topics import START_NS, TRUTH_TOPIC, VECTOR3STAMPED
 from gyro_sim_ros.bag.writer_process import Block, WriterProcess
@@ -83,32 +82,36 @@ def record_scenario_bag(name: str, out_dir: object, duration_s: float | None = N
     from gyro_sim_ros.sensor import calibrate
     config = check_replay_args(seed, preset, config, calibration)
     check_compression(compression)
-    samples = serialized_samples(name, rate_hz, duration_s, message_type, frame_id, topic,
-                                 start_ns, scenario_seed)
+    scenario_input = input_blocks(name, rate_hz, duration_s, message_type, frame_id, topic,
+                                  start_ns, scenario_seed, BLOCK_INPUTS)
     out_path = prepare_out_dir(out_dir)
-    motion = _connection(1, samples.topic, samples.msgtype)
+    motion = _connection(1, scenario_input.topic, scenario_input.msgtype)
     truth = _connection(2, TRUTH_TOPIC, VECTOR3STAMPED)
     source = ReplayInput.of_connections(Path(f"scenario:{name}"), [motion], [truth],
-                                        samples.total)
+                                        scenario_input.total)
     if calibration is None:
         calibration = calibrate(config)
     with deferred_interrupts():
-        return _record(source, samples, out_path, config, calibration, int(seed), progress,
-                       compression)
+        return _record(source, scenario_input, out_path, config, calibration, int(seed),
+                       progress, compression)
 
 
-def _record(source: ReplayInput, samples: SerializedSamples, out_path: Path, config,
+def _record(source: ReplayInput, scenario_input: ScenarioInput, out_path: Path, config,
             calibration, seed: int, progress, compression: str) -> ReplaySummary:
-    """Run the node's pipeline on ``samples`` block by block; the writer process writes the bag."""
+    """Run the node's pipeline on the scenario block by block; the writer process writes the bag."""
     from gyro_sim_ros.sensor.triad import LargeDeflectionWarning
     pipeline = node_pipeline(config, calibration, seed)
     variance = published_variance(pipeline)
     tally = ReplayTally()
-    with WriterProcess(out_path, source, variance, compression) as writer, \
+    encoder = BlockEncoder(scenario_input.message_type, scenario_input.frame_id)
+
+    def encode_inputs(inputs: InputBlock) -> tuple:
+        return (inputs.log_ns, *encoder.encode(inputs))
+    with WriterProcess(out_path, source, variance, compression, encode_inputs) as writer, \
             warnings.catch_warnings():
         warnings.simplefilter("ignore", LargeDeflectionWarning)   # counted instead
-        for chunk in _chunks(samples.samples, BLOCK_INPUTS):
-            writer.send(_block(chunk, source, pipeline, tally))
+        for inputs in scenario_input.blocks:
+            writer.send(_block(inputs, scenario_input, pipeline, tally))
             raise_if_interrupted()
             if progress is not None:
                 progress(tally.inputs, source.message_count)
@@ -117,28 +120,19 @@ def _record(source: ReplayInput, samples: SerializedSamples, out_path: Path, con
                          pipeline, variance)
 
 
-def _chunks(items: Iterator, size: int) -> Iterator[list]:
-    """Yield lists of ``size`` consecutive items (the last one shorter)."""
-    iterator = iter(items)
-    while chunk := list(itertools.islice(iterator, size)):
-        yield chunk
+def _block(inputs: InputBlock, scenario_input: ScenarioInput, pipeline,
+           tally: ReplayTally) -> Block:
+    """Push a block of the scenario's samples through the node's pipeline (as the replay does).
 
-
-def _block(chunk: list, source: ReplayInput, pipeline, tally: ReplayTally) -> Block:
-    """Push a block of serialized samples through the node's pipeline (as the replay does).
-
-    Decoded one by one by the node's decoder, then :meth:`InputPipeline.push_block`, whose
-    samples that are not the plain case go through the replay's own per-input push.
+    The samples as the node's decoder makes them (:func:`raw_samples`), then
+    :meth:`InputPipeline.push_block`, whose samples that are not the plain case go through
+    the replay's own per-input push.
     """
-    decoded = []
-    for ns, motion_cdr, _ in chunk:
+    for ns in inputs.log_ns:
         tally.count_input(ns)
-        sample = decode_input(source, motion_cdr, ns, tally)
-        decoded.append((None, ns) if sample is None else (sample[1], sample[0]))
-    readings = pipeline.push_block(decoded, lambda raw, ns: push_input(pipeline, raw, ns, tally))
-    log_ns, motion, truth = (list(column) for column in zip(*chunk, strict=True))
-    return Block(log_ns, motion, truth, readings.ends, readings.stamps_ns, readings.floats,
-                 readings.flags)
+    samples = raw_samples(scenario_input.message_type, scenario_input.frame_id, inputs)
+    readings = pipeline.push_block(samples, lambda raw, ns: push_input(pipeline, raw, ns, tally))
+    return Block(inputs, readings.ends, readings.stamps_ns, readings.floats, readings.flags)
 
 
 __all__ = ["record_scenario_bag"]

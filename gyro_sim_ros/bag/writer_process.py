@@ -1,8 +1,8 @@
 """The one-step record's bag written by a second process: CDR encoding, MCAP, compression.
 
 ``gyro-sim bag record`` computes the physics in the main process and hands each block of
-inputs (:class:`Block`: the input and truth CDR, the readings as arrays) through a pipe to a
-child process, which encodes the outputs, tallies the readings and writes the bag
+inputs (:class:`Block`: the inputs, the readings as arrays) through a pipe to a
+child process, which encodes the inputs and the outputs, tallies the readings and writes the bag
 (:class:`~gyro_sim_ros.bag.replay.ReplayOutput`, the replay's own writer and encoders, in the
 replay's message order). On the 2-core machine the physics runs on one core and the writing on
 the other (docs/PERFORMANCE.md, "Bags").
@@ -27,7 +27,7 @@ from __future__ import annotations
 import multiprocessing
 import signal
 from pathlib import Path
-from typing import NamedTuple
+from typing import Callable, NamedTuple
 
 import numpy as np
 
@@ -46,10 +46,9 @@ class Block(NamedTuple):
 
     Attributes
     ----------
-    log_ns : list of int (N,)
-        The inputs' log times [ns].
-    motion, truth : list of bytes (N,)
-        Their base-motion and truth CDR.
+    inputs : object
+        The N inputs, for the writer's ``encode_inputs`` (an
+        :class:`~gyro_sim_ros.bag.scenario_blocks.InputBlock`).
     ends : ndarray of int (N,)
         Input i produced readings ``ends[i-1]:ends[i]`` (``ends[-1]`` = R).
     stamps_ns : ndarray of int64 (R,)
@@ -61,21 +60,23 @@ class Block(NamedTuple):
         Their flag rows (drive ready, saturated, large deflection).
     """
 
-    log_ns: list
-    motion: list
-    truth: list
+    inputs: object
     ends: np.ndarray
     stamps_ns: np.ndarray
     floats: np.ndarray
     flags: np.ndarray
 
 
-def write_block(sink: ReplayOutput, tally: ReplayTally, motion_conn, truth_conn, block: Block) -> None:
-    """Write ``block`` as the replay loop writes its inputs: input, its readings, then the truth."""
+def write_block(sink: ReplayOutput, tally: ReplayTally, motion_conn, truth_conn, block: Block,
+                encode_inputs: Callable) -> None:
+    """Write ``block`` as the replay loop writes its inputs: input, its readings, then the truth.
+
+    ``encode_inputs(block.inputs)`` -> (log times [ns], base-motion CDR, truth CDR) of the N inputs.
+    """
     stamps, floats, flags = block.stamps_ns.tolist(), block.floats.tolist(), block.flags.tolist()
     start = 0
-    for log_ns, motion, truth, end in zip(block.log_ns, block.motion, block.truth,
-                                          block.ends.tolist(), strict=True):
+    for log_ns, motion, truth, end in zip(*encode_inputs(block.inputs), block.ends.tolist(),
+                                          strict=True):
         sink.copy_input(motion_conn, log_ns, motion)
         for r in range(start, end):
             write_reading(sink, tally, log_ns, stamps[r], floats[r], flags[r])
@@ -89,7 +90,7 @@ class _AbortError(Exception):
 
 
 def _child(conn, parent_end, out_path: Path, source: ReplayInput, variance: np.ndarray,
-           compression: str) -> None:
+           compression: str, encode_inputs: Callable) -> None:
     """Write the blocks received until the end (None), an abort or EOF (the child process)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
@@ -108,7 +109,7 @@ def _child(conn, parent_end, out_path: Path, source: ReplayInput, variance: np.n
                     break
                 if block == _ABORT:
                     raise _AbortError()
-                write_block(sink, tally, motion_conn, truth_conn, block)
+                write_block(sink, tally, motion_conn, truth_conn, block, encode_inputs)
         result = ("done", tally)
     except _AbortError:
         result = ("aborted", None)
@@ -135,15 +136,18 @@ class WriterProcess:
         The published rate variance (the Imu covariance).
     compression : str
         MCAP chunk compression preset.
+    encode_inputs : callable
+        ``encode_inputs(block.inputs)`` -> (log times, base-motion CDR, truth CDR), run in
+        the child (a forked copy: it may keep state from block to block).
     """
 
     def __init__(self, out_path: Path, source: ReplayInput, variance: np.ndarray,
-                 compression: str) -> None:
+                 compression: str, encode_inputs: Callable) -> None:
         context = multiprocessing.get_context("fork")      # the modules are loaded already
         self.conn, child_conn = context.Pipe()
         self.process = context.Process(target=_child, name="gyro-sim-bag-writer", daemon=True,
                                        args=(child_conn, self.conn, out_path, source, variance,
-                                             compression))
+                                             compression, encode_inputs))
         self.process.start()
         child_conn.close()
 

@@ -30,7 +30,9 @@ from gyro_sim_ros.scenarios.scenario import (
                                              Profile,
                                              Scenario,
                                              ScenarioState,
+                                             StateBlock,
                                              iter_scenario,
+                                             iter_state_blocks,
                                              sample_scenario,
 )
 from gyro_sim_ros.scenarios.shapes import raised_cosine_window
@@ -44,6 +46,8 @@ __all__ = [
     "RandomVibration",
     "Scenario",
     "ScenarioState",
+    "StateBlock",
+    "iter_state_blocks",
     "builtin_directory",
     "get_scenario",
     "integrate_orientation",

@@ -236,7 +236,50 @@ def iter_scenario(scenario: Scenario, rate_hz: float,
     return _states(scenario, rate, count)
 
 
+def iter_state_blocks(scenario: Scenario, rate_hz: float,
+                      duration_s: float | None = None) -> Iterator[StateBlock]:
+    """:func:`iter_scenario`'s states as arrays, up to 4096 consecutive ones per block.
+
+    The same values (:meth:`StateBlock.states` gives the states of :func:`iter_scenario`).
+    """
+    rate, count = _grid(scenario, rate_hz, duration_s)
+    return _state_blocks(scenario, rate, count)
+
+
+@dataclass(frozen=True)
+class StateBlock:
+    """Consecutive :class:`ScenarioState` s as arrays: one row per state, the fields' names.
+
+    ``t_s`` (N,); ``orientation`` (N, 4); the other fields (N, 3).
+    """
+
+    t_s: np.ndarray
+    angular_velocity: np.ndarray
+    angular_acceleration: np.ndarray
+    linear_velocity: np.ndarray
+    linear_acceleration: np.ndarray
+    orientation: np.ndarray
+    specific_force: np.ndarray
+
+    def states(self) -> Iterator[ScenarioState]:
+        """Yield the rows as ScenarioStates (tuples of Python floats)."""
+        rows = zip(self.t_s.tolist(), *(getattr(self, name).tolist() for name in _STATE_ARRAYS),
+                   strict=True)
+        for t, w, w_dot, v, v_dot, q, force in rows:
+            yield ScenarioState(t, tuple(w), tuple(w_dot), tuple(v), tuple(v_dot), tuple(q),
+                                tuple(force))
+
+
+_STATE_ARRAYS = ("angular_velocity", "angular_acceleration", "linear_velocity",
+                 "linear_acceleration", "orientation", "specific_force")
+
+
 def _states(scenario: Scenario, rate: float, count: int) -> Iterator[ScenarioState]:
+    for block in _state_blocks(scenario, rate, count):
+        yield from block.states()
+
+
+def _state_blocks(scenario: Scenario, rate: float, count: int) -> Iterator[StateBlock]:
     g = STANDARD_GRAVITY_M_S2
     dt = 1.0 / rate
     q = scenario.initial_orientation
@@ -245,19 +288,21 @@ def _states(scenario: Scenario, rate: float, count: int) -> Iterator[ScenarioSta
         times = k / rate
         w, w_dot, v, v_dot = scenario._evaluate(times)
         w_mid = scenario._rates((k + 0.5) / rate)[0].tolist()   # step k -> k + 1
-        # dV/dt + omega x V, vectorised; the gravity term needs q, below
-        inertial = v_dot + np.cross(w, v)
-        rows = zip(times.tolist(), w.tolist(), w_dot.tolist(), v.tolist(), v_dot.tolist(),
-                   inertial.tolist(), w_mid, strict=True)
-        for t, wk, wdk, vk, vdk, (a0, a1, a2), wm in rows:
-            x, y, z, qw = q
-            # -R^T g_world = g (third row of R): the level-world z axis in body components
-            # (motion_input's gravity_in_body_floats without its renormalisation: q is unit)
-            force = (a0 + g * 2.0 * (x * z - qw * y),
-                     a1 + g * 2.0 * (y * z + qw * x),
-                     a2 + g * (1.0 - 2.0 * (x * x + y * y)))
-            yield ScenarioState(t, tuple(wk), tuple(wdk), tuple(vk), tuple(vdk), q, force)
+        # the orientation at each grid point, then the next one (sequential, on floats)
+        orientations = []
+        for wm in w_mid:
+            orientations.append(q)
             q = integrate_orientation_floats(q, wm, dt)
+        qa = np.array(orientations, dtype=float).reshape(-1, 4)
+        x, y, z, qw = qa[:, 0], qa[:, 1], qa[:, 2], qa[:, 3]
+        # dV/dt + omega x V - R^T g_world: the gravity term is g times the third row of R, the
+        # level-world z axis in body components (motion_input's gravity_in_body_floats without
+        # its renormalisation: q is unit); elementwise, the operations of the float formula
+        inertial = v_dot + np.cross(w, v)
+        force = np.stack([inertial[:, 0] + g * 2.0 * (x * z - qw * y),
+                          inertial[:, 1] + g * 2.0 * (y * z + qw * x),
+                          inertial[:, 2] + g * (1.0 - 2.0 * (x * x + y * y))], axis=1)
+        yield StateBlock(times, w, w_dot, v, v_dot, qa, force)
 
 
 def sample_scenario(scenario: Scenario, rate_hz: float,
