@@ -1,91 +1,93 @@
-"""``bag record`` speed and bag size per simulated minute, against the two-step path.
+"""``bag record`` speed and bag size per simulated minute, against the per-input path it replaced.
 
 In the same run, for one scenario (default ``yaw_at_speed``, 60 s, TwistStamped at 1 kHz):
 
-- one step: :func:`gyro_sim_ros.bag.record_scenario_bag` (scenario -> CDR -> the node's
-  pipeline -> one bag with input, truth and outputs), timed as simulated seconds per wall
-  second (and per CPU second of this process, which the other load on a shared machine
-  disturbs less), uncompressed and with the default ``zstd_fast``;
-- its floors: the node's ``InputPipeline.push`` alone on the decoded inputs, and
-  ``GyroTriad.update_rows`` alone on the motions it made (the physics kernel and its
-  Python wrapper): no bag record of these inputs can be faster, and the verdict on the
-  >= 20x target is printed next to them;
-- baseline, the two-step path it replaces: :func:`~gyro_sim_ros.bag.record_scenario` to a
-  bag, then :func:`~gyro_sim_ros.bag.replay_bag` of it (both uncompressed, as before
-  compression existed); the ratio is one step / two steps;
-- the one-step bag's messages rewritten with every compression preset: bytes per
-  simulated minute, and the write time of each.
+- ``bag record`` (:func:`gyro_sim_ros.bag.record_scenario_bag`: the block path, the bag
+  written by a second process) with every compression preset: simulated seconds per wall
+  second, the CPU of the main process and of the writer process per 1 ms input, and the bag's
+  bytes per simulated minute;
+- baseline: the per-input path ``bag record`` was before the block path (the scenario's
+  serialized samples straight into the replay loop, ``replay_messages``, one process: what
+  ``scenario record`` + ``bag replay`` do), same scenario, ``zstd_fast``; the ratio is block
+  path / baseline;
+- the floor: ``GyroTriad.update_rows`` alone on the motions of the scenario (the physics
+  kernel and its Python wrapper): no bag record of these inputs can be faster in one process,
+  and the verdict on the >= 20x target is printed next to it.
 
-The calibration is made (or loaded from the cache) once before timing, as in a second
-run of the command. Run: ``AMENT_PREFIX_PATH=$PWD/.venv .venv/bin/python
-benchmarks/bench_bags.py [--scenario S] [--duration S]``. Figures on a shared machine
-vary with the other load (``os.getloadavg`` is printed with them).
+The calibration is made (or loaded from the cache) once before timing, as in a second run
+of the command. Run: ``AMENT_PREFIX_PATH=$PWD/.venv .venv/bin/python
+benchmarks/bench_bags.py [--scenario S] [--duration S]`` (about 1-3 min). Figures on a shared
+machine vary with the other load: the 1-minute load average is printed next to each.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import resource
 import shutil
 import tempfile
 import time
 from pathlib import Path
+
+from gyro_sim_ros.bag.topics import TRUTH_TOPIC, VECTOR3STAMPED
 
 
 def _folder_bytes(folder: Path) -> int:
     return sum(f.stat().st_size for f in folder.iterdir())
 
 
-def _rewrite(src: Path, dst: Path, compression: str) -> float:
-    """Copy every message of ``src`` into a new bag with ``compression``; return seconds."""
-    from rosbags.rosbag2 import Reader
-
-    from gyro_sim_ros.bag._rosbag2 import bag_writer, typestore
-    start = time.perf_counter()
-    with Reader(src) as reader, bag_writer(dst, "mcap", compression) as writer:
-        conns = {c.id: writer.add_connection(c.topic, c.msgtype, typestore=typestore(),
-                                             offered_qos_profiles=c.ext.offered_qos_profiles)
-                 for c in reader.connections}
-        for conn, ns, data in reader.messages():
-            writer.write(conns[conn.id], ns, data)
-    return time.perf_counter() - start
+def _load() -> str:
+    return f"load {os.getloadavg()[0]:.1f}"
 
 
-def _timed(run) -> tuple[float, float]:
-    """Run ``run()``; return (wall s, CPU s of this process)."""
-    wall, cpu = time.perf_counter(), time.process_time()
+def _timed(run) -> tuple[float, float, float]:
+    """Run ``run()``; return (wall s, CPU s of this process, CPU s of its ended children)."""
+    def children() -> float:
+        usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+        return usage.ru_utime + usage.ru_stime
+    wall, cpu, child = time.perf_counter(), time.process_time(), children()
     run()
-    return time.perf_counter() - wall, time.process_time() - cpu
+    return time.perf_counter() - wall, time.process_time() - cpu, children() - child
 
 
-def _floors(scenario: str, duration: float, config, calibration) -> tuple[tuple, tuple]:
-    """Time the node's pipeline alone and the triad alone on the scenario's inputs (no I/O).
+def _per_input_record(scenario: str, out: Path, duration: float, config, calibration) -> None:
+    """``bag record`` as it was before the block path: per input, in one process."""
+    from gyro_sim_ros.bag.record import serialized_samples
+    from gyro_sim_ros.bag.replay import ReplayInput, replay_messages
+    from gyro_sim_ros.bag.scenario_bag import scenario_connection
+    samples = serialized_samples(scenario, 1000.0, duration)
+    motion = scenario_connection(1, samples.topic, samples.msgtype)
+    truth = scenario_connection(2, TRUTH_TOPIC, VECTOR3STAMPED)
+    source = ReplayInput.of_connections(Path(scenario), [motion], [truth], samples.total)
 
-    Returns ((wall, CPU) of ``InputPipeline.push`` of every decoded input, (wall, CPU) of
-    ``GyroTriad.update_rows`` of the motions the pipeline made), each with its triad built
-    before timing: what any bag record of these inputs costs at least.
-    """
+    def stream():
+        for ns, motion_cdr, truth_cdr in samples.samples:
+            yield motion, ns, motion_cdr
+            yield truth, ns, truth_cdr
+    replay_messages(source, stream(), out, config, calibration, 0, compression="zstd_fast")
+
+
+def _triad_floor(scenario: str, duration: float, config, calibration) -> tuple:
+    """Time ``GyroTriad.update_rows`` alone on the motions the node's pipeline makes of the scenario."""
     from gyro_sim_ros.bag.record import serialized_samples
     from gyro_sim_ros.bag.replay import node_pipeline
     from gyro_sim_ros.pipeline import MODEL_T0_NS
     from gyro_sim_ros.ros.cdr import decode_twist_stamped
     from gyro_sim_ros.sensor import GyroTriad
-    inputs = [decode_twist_stamped(m) for _, m, _ in serialized_samples(scenario, 1000.0, duration).samples]
     pipeline = node_pipeline(config, calibration, 0)
     pipeline.spare = pipeline.make_triad(MODEL_T0_NS / 1e9)
     motions = []
-
-    def push_all():
-        for ns, raw in inputs:
-            pipeline.push(raw, ns)
-            motions.append((pipeline.last_model_t, pipeline.held_motion))
-    pipeline_s = _timed(push_all)
+    for _, message, _ in serialized_samples(scenario, 1000.0, duration).samples:
+        ns, raw = decode_twist_stamped(message)
+        pipeline.push(raw, ns)
+        motions.append((pipeline.last_model_t, pipeline.held_motion))
     triad = GyroTriad(config, seed=0, start_time_s=MODEL_T0_NS / 1e9, calibration=calibration)
 
     def update_all():
         for model_t, motion in motions:
             triad.update_rows(model_t, motion)
-    return pipeline_s, _timed(update_all)
+    return _timed(update_all)
 
 
 def main() -> None:
@@ -93,7 +95,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--scenario", default="yaw_at_speed")
     parser.add_argument("--duration", type=float, default=60.0)
-    parser.add_argument("--no-two-step", action="store_true", help="skip the (slow) baseline")
+    parser.add_argument("--no-baseline", action="store_true", help="skip the (slow) baseline")
     args = parser.parse_args()
     from gyro_sim_ros import bag
     from gyro_sim_ros.sensor import SensorConfig, calibrate
@@ -103,44 +105,36 @@ def main() -> None:
                             config=config, calibration=calibration)    # compile the kernels
     root = Path(tempfile.mkdtemp(prefix="bench_bags_"))
     d = args.duration
+    inputs = d * 1000
     try:
-        print(f"load average at the start {os.getloadavg()[0]:.1f} (2 cores, shared)")
-        one = _timed(lambda: bag.record_scenario_bag(
-            args.scenario, root / "one", duration_s=d, config=config, calibration=calibration,
-            compression="none"))
-        one_fast = _timed(lambda: bag.record_scenario_bag(
-            args.scenario, root / "one_zstd", duration_s=d, config=config, calibration=calibration,
-            compression="zstd_fast"))
-        pipeline, triad = _floors(args.scenario, d, config, calibration)
-        print(f"scenario {args.scenario}, {d:g} s simulated at 1 kHz; wall s / CPU s, "
-              f"simulated s per wall s (per CPU s)")
+        print(f"scenario {args.scenario}, {d:g} s simulated at 1 kHz, 2 cores ({_load()} at the start)")
+        print(f"{'path':<38} {'wall s':>7} {'x real time':>11} {'main CPU':>9} {'writer CPU':>10}"
+              f" {'MB/sim min':>10}  load")
 
-        def line(label, wall_cpu):
-            wall, cpu = wall_cpu
-            print(f"{label:<44} {wall:7.2f} / {cpu:7.2f} s  {d / wall:6.2f}x ({d / cpu:6.2f}x)  "
-                  f"{cpu / (d * 1000) * 1e6:6.1f} us CPU per input")
-        line("bag record, --compression none", one)
-        line("bag record, zstd_fast (default)", one_fast)
-        line("  floor: InputPipeline.push alone (no I/O)", pipeline)
-        line("  floor: GyroTriad.update_rows alone", triad)
-        target = 20.0
-        verdict = "met" if d / one_fast[0] >= target else "NOT met"
-        print(f"target >= {target:g}x real time (wall, zstd_fast): {verdict}; the triad alone "
-              f"allows {d / triad[0]:.1f}x, the pipeline alone {d / pipeline[0]:.1f}x here")
-        if not args.no_two_step:
-            two = _timed(lambda: (
-                bag.record_scenario(args.scenario, root / "in", duration_s=d, compression="none"),
-                bag.replay_bag(root / "in", root / "two", config=config, calibration=calibration,
-                               compression="none")))
-            line("baseline: scenario record + bag replay", two)
-            print(f"ratio one step / two steps (wall):             {two[0] / one[0]:6.2f}x")
-        print(f"load average at the end {os.getloadavg()[0]:.1f}")
-        per_minute = 60.0 / d
-        print("compression   MB per simulated minute   rewrite s")
+        def line(label, timing, size=None):
+            wall, cpu, child = timing
+            size_text = "" if size is None else f"{size * 60.0 / d / 1e6:10.2f}"
+            print(f"{label:<38} {wall:7.2f} {d / wall:10.2f}x {cpu / inputs * 1e6:6.0f} us "
+                  f"{child / inputs * 1e6:7.0f} us {size_text:>10}  {_load()}")
+            return d / wall
+        speeds = {}
         for name in bag.PRESETS:
-            seconds = _rewrite(root / "one", root / f"c_{name}", name)
-            size = _folder_bytes(root / f"c_{name}") * per_minute / 1e6
-            print(f"{name:<12}  {size:10.2f}                {seconds:7.2f}")
+            out = root / f"rec_{name}"
+            timing = _timed(lambda out=out, name=name: bag.record_scenario_bag(
+                args.scenario, out, duration_s=d, config=config, calibration=calibration,
+                compression=name))
+            speeds[name] = line(f"bag record, --compression {name}", timing, _folder_bytes(out))
+        print("(CPU per 1 ms input; writer = the second process that encodes and writes the bag)")
+        if not args.no_baseline:
+            base = line("baseline: per-input path, zstd_fast", _timed(
+                lambda: _per_input_record(args.scenario, root / "base", d, config, calibration)))
+            print(f"ratio block path / baseline (wall, zstd_fast): {speeds['zstd_fast'] / base:.2f}x")
+        floor = line("floor: GyroTriad.update_rows alone", _triad_floor(args.scenario, d, config,
+                                                                          calibration))
+        target = 20.0
+        verdict = "met" if speeds["zstd_fast"] >= target else "NOT met"
+        print(f"target >= {target:g}x real time (wall, zstd_fast): {verdict} "
+              f"({speeds['zstd_fast']:.1f}x); the triad alone allows {floor:.1f}x here ({_load()})")
     finally:
         shutil.rmtree(root, ignore_errors=True)
 

@@ -1,12 +1,18 @@
 """One step, one bag: a scenario's input, its truth and the node's outputs (``gyro-sim bag record``).
 
-The scenario's samples are serialized exactly as ``scenario record`` writes them
-(:func:`gyro_sim_ros.bag.record.serialized_samples`) and go straight into the replay
-loop (:func:`gyro_sim_ros.bag.replay.replay_messages`) as if read from that bag: each
-is written to the output as it is (the base motion and ``/scenario/angular_acceleration``)
-and the base motion is decoded by the node's codecs and pushed through the node's
-pipeline, whose readings are written next to it. No intermediate bag, so it runs at
-the replay's speed, and an interrupt finalizes the one bag.
+The bag ``scenario record`` + ``bag replay --copy-others`` would give, byte for byte, made in
+blocks of :data:`BLOCK_INPUTS` samples (the whole input is known in advance):
+
+* the scenario is sampled as arrays (:mod:`gyro_sim_ros.bag.scenario_blocks`), and the node's
+  RawSamples of each block made from them as the node's decoder would;
+* the node's pipeline takes the block (:meth:`~gyro_sim_ros.pipeline.InputPipeline.push_block`:
+  the estimator per sample, the triad in runs, any sample that is not the plain case through
+  the replay's per-input push);
+* a second process (:mod:`gyro_sim_ros.bag.writer_process`) encodes the input, truth and
+  output messages and writes and compresses the MCAP, on the other core, in the replay's
+  message order (input, its readings, truth).
+
+No intermediate bag; Ctrl-C / SIGTERM finalize the one bag with the blocks computed so far.
 """
 
 from __future__ import annotations
@@ -35,7 +41,7 @@ from gyro_sim_ros.bag.writer_process import Block, WriterProcess
 BLOCK_INPUTS = 500
 
 
-def _connection(conn_id: int, topic: str, msgtype: str):
+def scenario_connection(conn_id: int, topic: str, msgtype: str):
     """Return a rosbags Connection as a reader would give it (a sensor publisher's QoS)."""
     from rosbags.interfaces import Connection, ConnectionExtRosbag2
     return Connection(conn_id, topic, msgtype, None, "", 0,
@@ -85,8 +91,8 @@ def record_scenario_bag(name: str, out_dir: object, duration_s: float | None = N
     scenario_input = input_blocks(name, rate_hz, duration_s, message_type, frame_id, topic,
                                   start_ns, scenario_seed, BLOCK_INPUTS)
     out_path = prepare_out_dir(out_dir)
-    motion = _connection(1, scenario_input.topic, scenario_input.msgtype)
-    truth = _connection(2, TRUTH_TOPIC, VECTOR3STAMPED)
+    motion = scenario_connection(1, scenario_input.topic, scenario_input.msgtype)
+    truth = scenario_connection(2, TRUTH_TOPIC, VECTOR3STAMPED)
     source = ReplayInput.of_connections(Path(f"scenario:{name}"), [motion], [truth],
                                         scenario_input.total)
     if calibration is None:
@@ -135,4 +141,4 @@ def _block(inputs: InputBlock, scenario_input: ScenarioInput, pipeline,
     return Block(inputs, readings.ends, readings.stamps_ns, readings.floats, readings.flags)
 
 
-__all__ = ["record_scenario_bag"]
+__all__ = ["record_scenario_bag", "scenario_connection", "BLOCK_INPUTS"]
