@@ -11,9 +11,9 @@ messages per simulated second of a one-step bag, more than the physics. Here a b
   counts and time span (what ``metadata.yaml`` says);
 * the storage's ``write_many`` (:class:`~gyro_sim_ros.bag.mcap_storage.McapStorage`) hands
   the batch to :meth:`BulkMcapWriter.add_messages`, which does what ``add_message`` does per
-  message (statistics, message index, one packed record header, the chunk closed at the same
-  message) with one ``struct.pack`` and two buffer writes per message, and each chunk's
-  message indexes with one ``struct.pack`` each.
+  message (statistics, message index, the record headers packed by numpy, the chunk closed at the same
+  message) with one buffer write per chunk's worth of messages, and each chunk's message
+  indexes with one ``struct.pack`` each.
 
 The file is byte-identical to the one-call-per-message path (``test_batched_writes.py``
 compares them). ``BulkMcapWriter`` reads the state of mcap 1.6.0's Writer and ChunkBuilder
@@ -27,6 +27,7 @@ import itertools
 import struct
 from collections import Counter
 
+import numpy as np
 from mcap.opcode import Opcode
 from mcap.records import MessageIndex
 from mcap.writer import Writer
@@ -39,16 +40,6 @@ _MESSAGE_HEAD = struct.Struct("<BQHIQQ")
 _MESSAGE_OPCODE = 0x05
 _FIXED_BYTES = 2 + 4 + 8 + 8            # the record's fields before the data
 _INDEX_HEAD = struct.Struct("<HI")      # MessageIndex: channel id, bytes of its records
-
-
-def _widen(span, first: bool, log_time: int) -> None:
-    """Take ``log_time`` into ``span``'s message_start_time / message_end_time (mcap's min / max)."""
-    if first:
-        span.message_start_time = log_time
-    elif log_time < span.message_start_time:
-        span.message_start_time = log_time
-    if log_time > span.message_end_time:
-        span.message_end_time = log_time
 
 
 class _PackedMessageIndex(MessageIndex):
@@ -70,37 +61,76 @@ class BulkMcapWriter(Writer):
         """Add ``(channel_id, log_time, data)`` messages, published at their log time.
 
         The same file as ``add_message(channel_id, log_time, data, log_time)`` per message,
-        in order (chunked writers; otherwise it is that loop).
+        in order (chunked writers; otherwise it is that loop): per chunk the messages' record
+        headers are packed by numpy in one array and written with their data in one buffer
+        write; the statistics, message indexes and the chunk ends are those of the loop.
         """
         builder = self._Writer__chunk_builder
         if not builder:
             for channel_id, log_time, data in messages:
                 self.add_message(channel_id, log_time, data, log_time)
             return
+        if not messages:
+            return
+        channels, times, datas = (list(column) for column in zip(*messages, strict=True))
         stats = self._Writer__statistics
-        counts = stats.channel_message_counts
-        limit = self._Writer__chunk_size
-        indices = builder.message_indices
-        buffer = builder.record_writer._buffer
-        pack = _MESSAGE_HEAD.pack
-        for channel_id, log_time, data in messages:
-            # Writer.add_message: the file's statistics
-            _widen(stats, stats.message_count == 0, log_time)
-            counts[channel_id] += 1
-            stats.message_count += 1
-            # ChunkBuilder.add_message: the chunk's times and message index, the record
-            _widen(builder, builder.num_messages == 0, log_time)
-            index = indices.get(channel_id)
-            if index is None:
-                index = indices[channel_id] = _PackedMessageIndex(channel_id=channel_id, records=[])
-            index.records.append((log_time, buffer.tell()))
-            builder.num_messages += 1
-            buffer.write(pack(_MESSAGE_OPCODE, _FIXED_BYTES + len(data), channel_id, 0,
-                              log_time, log_time))
-            buffer.write(data)
-            if buffer.tell() > limit:           # Writer.__maybe_finalize_chunk
+        for channel_id, n in Counter(channels).items():        # Writer.add_message: the file's
+            stats.channel_message_counts[channel_id] += n      # statistics
+        _widen_many(stats, stats.message_count == 0, times)
+        stats.message_count += len(times)
+        sizes = np.fromiter(map(len, datas), dtype=np.int64, count=len(datas)) + _MESSAGE_HEAD.size
+        start = 0
+        while start < len(times):          # one chunk (or the rest of the batch) at a time
+            buffer = builder.record_writer._buffer          # a new one per chunk
+            ends = buffer.tell() + np.cumsum(sizes[start:])
+            over = np.flatnonzero(ends > self._Writer__chunk_size)
+            stop = start + (int(over[0]) + 1 if len(over) else len(ends))
+            _add_to_chunk(builder, buffer, channels[start:stop], times[start:stop],
+                          datas[start:stop], (ends[:stop - start] - sizes[start:stop]).tolist())
+            if len(over):                  # Writer.__maybe_finalize_chunk: size > chunk_size
                 self._Writer__finalize_chunk()
-                buffer = builder.record_writer._buffer     # a new one per chunk
+            start = stop
+
+
+def _widen_many(span, first: bool, times: list) -> None:
+    """Take ``times`` into ``span``'s message_start_time / message_end_time (mcap's min / max).
+
+    ``first``: the span holds no message yet (its start is then the first time's, not 0).
+    """
+    span.message_start_time = min(times) if first else min(span.message_start_time, min(times))
+    span.message_end_time = max(span.message_end_time, max(times))
+
+
+_HEAD_DTYPE = np.dtype([("opcode", "u1"), ("length", "<u8"), ("channel", "<u2"),
+                        ("sequence", "<u4"), ("log_time", "<u8"), ("publish_time", "<u8")])
+
+
+def _add_to_chunk(builder, buffer, channels: list, times: list, datas: list, offsets: list) -> None:
+    """ChunkBuilder.add_message of each message (its record at ``offsets`` in ``buffer``)."""
+    _widen_many(builder, builder.num_messages == 0, times)
+    indices = builder.message_indices
+    ids = np.array(channels)
+    unique, first = np.unique(ids, return_index=True)
+    times_array, offsets_array = np.array(times, dtype=np.uint64), np.array(offsets, dtype=np.uint64)
+    for channel_id in unique[np.argsort(first)].tolist():    # new indexes in order of appearance
+        index = indices.get(channel_id)
+        if index is None:
+            index = indices[channel_id] = _PackedMessageIndex(channel_id=channel_id, records=[])
+        chosen = ids == channel_id
+        index.records += zip(times_array[chosen].tolist(), offsets_array[chosen].tolist(), strict=True)
+    builder.num_messages += len(times)
+    heads = np.zeros(len(times), dtype=_HEAD_DTYPE)
+    heads["opcode"] = _MESSAGE_OPCODE
+    heads["length"] = np.fromiter(map(len, datas), dtype=np.int64, count=len(datas)) + _FIXED_BYTES
+    heads["channel"] = channels
+    heads["log_time"] = times
+    heads["publish_time"] = times
+    packed = heads.tobytes()
+    size = _HEAD_DTYPE.itemsize
+    parts = [None] * (2 * len(datas))
+    parts[0::2] = [packed[at:at + size] for at in range(0, len(packed), size)]
+    parts[1::2] = datas
+    buffer.write(b"".join(parts))
 
 
 class BatchedWriter:
@@ -153,14 +183,16 @@ def write_batch(writer, batch: list) -> None:
             writer.write(connection, log_ns, data)
         return
     known = {c.id for c in writer.connections}
-    counts = Counter(c.id for c, _, _ in batch)
+    ids = [c.id for c, _, _ in batch]
+    counts = Counter(ids)
     if not counts.keys() <= known:
         from rosbags.rosbag2.errors import WriterError
         raise WriterError(f"tried to write to unknown connections {sorted(counts.keys() - known)}")
-    write_many([(c.id, ns, data if type(data) is bytes else bytes(data)) for c, ns, data in batch])
+    times = [ns for _, ns, _ in batch]
+    write_many(list(zip(ids, times, [data if type(data) is bytes else bytes(data)
+                                     for _, _, data in batch], strict=True)))
     for conn_id, n in counts.items():
         writer.counts[conn_id] += n
-    times = [ns for _, ns, _ in batch]
     writer.min_timestamp = min(writer.min_timestamp, min(times))
     writer.max_timestamp = max(writer.max_timestamp, max(times))
 
