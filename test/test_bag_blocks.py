@@ -128,6 +128,9 @@ def test_one_step_bag_is_byte_identical_to_the_per_input_path(tmp_path, calibrat
                          calibration=calibration, copy_others=True)
     assert _digests(tmp_path / "one" / "bag") == _digests(tmp_path / "two" / "bag")
     assert one.lines()[2:] == two.lines()[2:]
+    import dataclasses                              # every count and the rms error, exactly
+    assert dataclasses.replace(one, input_path="", output_path="") == \
+        dataclasses.replace(two, input_path="", output_path="")
     assert one.outputs > 0
 
 
@@ -294,3 +297,60 @@ def test_template_encode_many_is_encode_per_row():
         template.encode(int(s), int(n), v.tolist()) for s, n, v in zip(sec, nanosec, values, strict=True)]
     with pytest.raises(struct.error):
         template.encode_many(np.array([2**31]), np.array([0]), values[:1])
+
+
+def test_block_writes_and_counts_equal_write_reading_per_reading():
+    import dataclasses
+
+    from gyro_sim_ros.bag.replay import ReplayOutput, write_reading
+    from gyro_sim_ros.bag.summary import ReplayTally
+    from gyro_sim_ros.bag.topics import OUTPUT_FRAME_ID, OUTPUT_TOPICS
+    from gyro_sim_ros.bag.writer_process import Block, OutputTemplates, write_block
+    from gyro_sim_ros.ros.cdr import ImuEncoder, Vector3StampedEncoder
+
+    class Collector:                               # a BatchedWriter that keeps what it is given
+        def __init__(self):
+            self.pending, self.written = [], []
+
+        def write(self, connection, log_ns, data):
+            self.pending.append((connection, log_ns, data))
+
+        def flush(self):
+            self.written += self.pending
+            self.pending = []
+
+    def sink():
+        return ReplayOutput(Collector(), {1: "motion", 2: "truth"}, {t: t for t in OUTPUT_TOPICS},
+                            ImuEncoder(OUTPUT_FRAME_ID, [1e-6, 0, 0, 0, 2e-6, 0, 0, 0, 3e-6], None),
+                            Vector3StampedEncoder(OUTPUT_FRAME_ID))
+    rng = np.random.default_rng(8)
+    n_inputs, n_readings = 40, 70
+    ends = np.sort(rng.integers(0, n_readings + 1, n_inputs))
+    ends[-1] = n_readings
+    floats = rng.normal(size=(n_readings, 6, 3)) * 0.1
+    floats[5, 2, 1] = math.nan                      # not finite: counted, not written
+    floats[9, 4, 0] = math.inf
+    flags = rng.random((n_readings, 3, 3)) < np.array([0.97, 0.05, 0.05])[None, :, None]
+    stamps = START_NS + np.arange(n_readings, dtype=np.int64) * 1_000_000
+    stamps[:3] = [-5, -1, 0]                        # before the epoch: not written (0 is)
+    log = [START_NS + 10 * i for i in range(n_inputs)]
+    motion = [b"m%d" % i for i in range(n_inputs)]
+    truth = [b"t%d" % i for i in range(n_inputs)]
+    motion_conn, truth_conn = (type("C", (), {"id": i})() for i in (1, 2))
+
+    one, one_tally = sink(), ReplayTally()
+    start = 0
+    for i, end in enumerate(ends.tolist()):        # the per-reading path, as replay's loop
+        one.copy_input(motion_conn, log[i], motion[i])
+        for r in range(start, end):
+            write_reading(one, one_tally, log[i], int(stamps[r]), floats[r].tolist(), flags[r].tolist())
+        one.copy_input(truth_conn, log[i], truth[i])
+        start = end
+    one.writer.flush()
+    block, block_tally = sink(), ReplayTally(squared_error=[0.0, 0.0, 0.0])
+    write_block(block, block_tally, motion_conn, truth_conn,
+                Block(None, ends, stamps, floats, flags), lambda _: (log, motion, truth),
+                OutputTemplates.of(block))
+    assert block.writer.written == one.writer.written
+    assert dataclasses.asdict(block_tally) == dataclasses.asdict(one_tally)
+    assert one_tally.non_finite == 2 and 0 < one_tally.unlocked and 0 < one_tally.outputs

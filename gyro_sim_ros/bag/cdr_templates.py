@@ -52,6 +52,22 @@ class TemplateEncoder:
         from gyro_sim_ros.bag._rosbag2 import typestore
         sentinels = [_sentinel(i) for i in range(n_values)]
         data = bytes(typestore().serialize_cdr(build(_SENTINEL_SEC, _SENTINEL_NANOSEC, sentinels), msgtype))
+        self._layout(data, n_values, sentinels)
+
+    @classmethod
+    def of_encoder(cls, encode: Callable, n_values: int) -> TemplateEncoder:
+        """Return the template of ``encode(sec, nanosec, *values) -> bytes`` (e.g. the node's encoders).
+
+        For an encoder that writes the stamp and each value once, as int32 / uint32 / float64
+        at fixed places (its finite values: the sentinels are finite).
+        """
+        template = cls.__new__(cls)
+        sentinels = [_sentinel(i) for i in range(n_values)]
+        template._layout(encode(_SENTINEL_SEC, _SENTINEL_NANOSEC, *sentinels), n_values, sentinels)
+        return template
+
+    def _layout(self, data: bytes, n_values: int, sentinels: list) -> None:
+        """Find the stamp's and the values' places in the sentinel message ``data``."""
         places = [(_place(data, struct.pack("<i", _SENTINEL_SEC)), "i", -2),
                   (_place(data, struct.pack("<I", _SENTINEL_NANOSEC)), "I", -1)]
         places += [(_place(data, struct.pack("<d", s)), "d", i) for i, s in enumerate(sentinels)]

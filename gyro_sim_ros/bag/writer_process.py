@@ -32,8 +32,10 @@ from typing import Callable, NamedTuple
 import numpy as np
 
 from gyro_sim_ros.bag._rosbag2 import bag_writer
-from gyro_sim_ros.bag.replay import ReplayInput, ReplayOutput, write_reading
+from gyro_sim_ros.bag.cdr_templates import TemplateEncoder
+from gyro_sim_ros.bag.replay import ReplayInput, ReplayOutput
 from gyro_sim_ros.bag.summary import ReplayTally
+from gyro_sim_ros.bag.topics import IMU_TOPIC, IN_PHASE_TOPIC, NS_PER_S, QUADRATURE_TOPIC, TRUE_RATE_TOPIC
 from gyro_sim_ros.errors import InputError
 
 #: How long the main process waits for the child to finish the bag [s].
@@ -67,22 +69,81 @@ class Block(NamedTuple):
     flags: np.ndarray
 
 
+class OutputTemplates(NamedTuple):
+    """The node's output encoders of a :class:`ReplayOutput` as templates (``encode_many``)."""
+
+    imu: TemplateEncoder
+    vector3: TemplateEncoder
+
+    @classmethod
+    def of(cls, sink: ReplayOutput) -> OutputTemplates:
+        """Return the templates of ``sink``'s Imu and Vector3Stamped encoders (finite values)."""
+        return cls(TemplateEncoder.of_encoder(sink.imu_encoder.encode, 3),
+                   TemplateEncoder.of_encoder(sink.vector3_encoder.encode, 3))
+
+
 def write_block(sink: ReplayOutput, tally: ReplayTally, motion_conn, truth_conn, block: Block,
-                encode_inputs: Callable) -> None:
+                encode_inputs: Callable, templates: OutputTemplates) -> None:
     """Write ``block`` as the replay loop writes its inputs: input, its readings, then the truth.
 
-    ``encode_inputs(block.inputs)`` -> (log times [ns], base-motion CDR, truth CDR) of the N inputs.
+    ``encode_inputs(block.inputs)`` -> (log times [ns], base-motion CDR, truth CDR) of the N
+    inputs. The readings are counted and written as :func:`~gyro_sim_ros.bag.replay.write_reading`
+    does one by one (a reading not finite or stamped before the epoch is not written,
+    ``/imu/data_raw`` only if locked; the squared error summed in the same order), as block
+    operations; ``test_bag_blocks.py`` compares the two.
     """
-    stamps, floats, flags = block.stamps_ns.tolist(), block.floats.tolist(), block.flags.tolist()
-    start = 0
-    for log_ns, motion, truth, end in zip(*encode_inputs(block.inputs), block.ends.tolist(),
-                                          strict=True):
-        sink.copy_input(motion_conn, log_ns, motion)
+    log_times, motion, truth = encode_inputs(block.inputs)
+    written, locked = _tally_block(tally, block)
+    chosen = np.flatnonzero(written)
+    sec, nanosec = np.divmod(block.stamps_ns[chosen], NS_PER_S)
+    rows = block.floats[chosen]
+    lock = locked[chosen]
+    imu = iter(templates.imu.encode_many(sec[lock], nanosec[lock], rows[lock, 0]))
+    true_rate, in_phase, quadrature = (
+        templates.vector3.encode_many(sec, nanosec, rows[:, k]) for k in (3, 1, 2))
+    out = sink.connections
+    imu_conn, true_conn, in_phase_conn, quadrature_conn = (
+        out[IMU_TOPIC], out[TRUE_RATE_TOPIC], out[IN_PHASE_TOPIC], out[QUADRATURE_TOPIC])
+    motion_copy, truth_copy = sink.copies[motion_conn.id], sink.copies[truth_conn.id]
+    pending = sink.writer.pending
+    at, start, written_list, locked_list = 0, 0, written.tolist(), locked.tolist()
+    for log_ns, motion_cdr, truth_cdr, end in zip(log_times, motion, truth, block.ends.tolist(),
+                                                  strict=True):
+        pending.append((motion_copy, log_ns, motion_cdr))
         for r in range(start, end):
-            write_reading(sink, tally, log_ns, stamps[r], floats[r], flags[r])
-        sink.copy_input(truth_conn, log_ns, truth)
+            if written_list[r]:
+                if locked_list[r]:
+                    pending.append((imu_conn, log_ns, next(imu)))
+                pending += ((true_conn, log_ns, true_rate[at]), (in_phase_conn, log_ns, in_phase[at]),
+                            (quadrature_conn, log_ns, quadrature[at]))
+                at += 1
+        pending.append((truth_copy, log_ns, truth_cdr))
         start = end
     sink.writer.flush()
+
+
+def _tally_block(tally: ReplayTally, block: Block) -> tuple[np.ndarray, np.ndarray]:
+    """Count the block's readings into ``tally``; return (written, locked) per reading (R,)."""
+    floats, flags, stamps = block.floats, block.flags, block.stamps_ns
+    tally.readings += len(stamps)
+    tally.saturated += int(np.count_nonzero(flags[:, 1].any(axis=1)))
+    tally.large_deflection += int(np.count_nonzero(flags[:, 2].any(axis=1)))
+    finite = np.isfinite(floats).all(axis=(1, 2))
+    tally.non_finite += int(len(stamps) - np.count_nonzero(finite))
+    written = finite & (stamps >= 0)
+    locked = flags[:, 0].all(axis=1)
+    tally.unlocked += int(np.count_nonzero(written & ~locked))
+    published = np.flatnonzero(written & locked)
+    if len(published):
+        tally.outputs += len(published)
+        if tally.first_stamp_ns is None:
+            tally.first_stamp_ns = int(stamps[published[0]])
+        tally.last_stamp_ns = int(stamps[published[-1]])
+        error = floats[published, 0] - floats[published, 3]             # (P, 3)
+        for i in range(3):          # add.accumulate sums left to right, as += per reading
+            terms = np.concatenate(([tally.squared_error[i]], error[:, i] * error[:, i]))
+            tally.squared_error[i] = float(np.add.accumulate(terms)[-1])
+    return written, locked
 
 
 class _AbortError(Exception):
@@ -99,6 +160,7 @@ def _child(conn, parent_end, out_path: Path, source: ReplayInput, variance: np.n
     try:
         with bag_writer(out_path, source.storage, compression) as writer:
             sink = ReplayOutput.open(writer, source, variance)
+            templates = OutputTemplates.of(sink)
             motion_conn, truth_conn = source.connections[0], source.others[0]
             while True:
                 try:
@@ -109,7 +171,7 @@ def _child(conn, parent_end, out_path: Path, source: ReplayInput, variance: np.n
                     break
                 if block == _ABORT:
                     raise _AbortError()
-                write_block(sink, tally, motion_conn, truth_conn, block, encode_inputs)
+                write_block(sink, tally, motion_conn, truth_conn, block, encode_inputs, templates)
         result = ("done", tally)
     except _AbortError:
         result = ("aborted", None)
@@ -219,4 +281,4 @@ class WriterProcess:
             self.close()
 
 
-__all__ = ["Block", "WriterProcess", "write_block"]
+__all__ = ["Block", "OutputTemplates", "WriterProcess", "write_block"]
