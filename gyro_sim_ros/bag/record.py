@@ -110,11 +110,20 @@ def stamp_grid(k: int, rate: Fraction) -> int:
     ``round`` of the exact quotient, ties to even, as ``round(Fraction(k * 1e9) / rate)``
     (in integers: that costs ~10x less per sample).
     """
-    quotient, remainder = divmod(k * NS_PER_S * rate.denominator, rate.numerator)
-    twice = 2 * remainder
-    if twice > rate.numerator or (twice == rate.numerator and quotient & 1):
-        quotient += 1
-    return quotient
+    return stamps_grid(k, 1, rate)[0]
+
+
+def stamps_grid(k0: int, count: int, rate: Fraction) -> list[int]:
+    """Return :func:`stamp_grid` of k = k0 .. k0 + count - 1 [ns]."""
+    numerator, scale = rate.numerator, NS_PER_S * rate.denominator
+    stamps = []
+    for k in range(k0, k0 + count):
+        quotient, remainder = divmod(k * scale, numerator)
+        twice = 2 * remainder
+        if twice > numerator or (twice == numerator and quotient & 1):
+            quotient += 1
+        stamps.append(quotient)
+    return stamps
 
 
 def _vector3(values: Iterable[float]):
@@ -409,5 +418,5 @@ def _write_scenario(writer, samples: SerializedSamples,
 
 
 __all__ = ["record_scenario", "stamp_grid", "serialized_samples", "SerializedSamples",
-           "RECORD_QOS_DEPTH", "TEMPLATE_FIELDS", "WorldPosition", "checked_scenario",
+           "RECORD_QOS_DEPTH", "TEMPLATE_FIELDS", "stamps_grid", "WorldPosition", "checked_scenario",
            "motion_template", "truth_template"]

@@ -17,7 +17,6 @@ is used twice:
 from __future__ import annotations
 
 import dataclasses
-import itertools
 from dataclasses import dataclass
 from fractions import Fraction
 from types import SimpleNamespace
@@ -30,7 +29,7 @@ from gyro_sim_ros.bag.record import (
     WorldPosition,
     checked_scenario,
     motion_template,
-    stamp_grid,
+    stamps_grid,
     truth_template,
 )
 from gyro_sim_ros.bag.topics import MESSAGE_TYPES, NS_PER_S
@@ -82,12 +81,14 @@ def input_blocks(name: str, rate_hz: float, duration_s: float | None, message_ty
     length_s = scenario.duration_s if duration_s is None else duration_s
 
     def blocks() -> Iterator[InputBlock]:
-        k = itertools.count()
+        k = 0
         for chunk in states:
             for at in range(0, len(chunk.t_s), size):
                 rows = StateBlock(*(getattr(chunk, f.name)[at:at + size]
                                     for f in dataclasses.fields(StateBlock)))
-                yield InputBlock([start_ns + stamp_grid(next(k), rate) for _ in rows.t_s], rows)
+                n = len(rows.t_s)
+                yield InputBlock([start_ns + ns for ns in stamps_grid(k, n, rate)], rows)
+                k += n
     return ScenarioInput(topic, MESSAGE_TYPES[message_type], message_type, frame_id,
                          max(1, int(length_s * float(rate_hz)) + 1), blocks())
 
