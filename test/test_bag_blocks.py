@@ -9,6 +9,7 @@ finalize it; the writer process never outlives the recording.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import math
 import multiprocessing
@@ -34,13 +35,8 @@ START_NS = 1_700_000_000_000_000_000
 
 
 @pytest.fixture(scope="module")
-def config():
-    return SensorConfig.preset("table3")
-
-
-@pytest.fixture(scope="module")
-def calibration(config):
-    return calibrate(config)
+def calibration():
+    return calibrate(SensorConfig.preset("table3"))
 
 
 def _awkward_inputs() -> list:
@@ -71,7 +67,8 @@ def _awkward_inputs() -> list:
 
 
 @pytest.mark.slow
-def test_push_block_equals_push_one_by_one(config, calibration):
+def test_push_block_equals_push_one_by_one(calibration):
+    config = SensorConfig.preset("table3")
     samples = _awkward_inputs()
     one = node_pipeline(config, calibration, 4)
     one.spare = one.make_triad(MODEL_T0_NS / 1e9)
@@ -128,7 +125,7 @@ def test_one_step_bag_is_byte_identical_to_the_per_input_path(tmp_path, calibrat
                          calibration=calibration, copy_others=True)
     assert _digests(tmp_path / "one" / "bag") == _digests(tmp_path / "two" / "bag")
     assert one.lines()[2:] == two.lines()[2:]
-    import dataclasses                              # every count and the rms error, exactly
+    # every count and the rms error, exactly
     assert dataclasses.replace(one, input_path="", output_path="") == \
         dataclasses.replace(two, input_path="", output_path="")
     assert one.outputs > 0
@@ -300,8 +297,6 @@ def test_template_encode_many_is_encode_per_row():
 
 
 def test_block_writes_and_counts_equal_write_reading_per_reading():
-    import dataclasses
-
     from gyro_sim_ros.bag.replay import ReplayOutput, write_reading
     from gyro_sim_ros.bag.summary import ReplayTally
     from gyro_sim_ros.bag.topics import OUTPUT_FRAME_ID, OUTPUT_TOPICS
