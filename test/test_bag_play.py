@@ -469,6 +469,7 @@ def test_live_node_fed_by_play_publishes_what_the_offline_replay_wrote(ros, tmp_
     assert ros.probe.wait_subscribers("/base_motion", timeout=120, procs=[node])
     assert ros.probe.wait_subscribers("/clock", timeout=60, procs=[node])
     assert ros.probe.wait_publishers("/gyro/true_rate", timeout=60, procs=[node])
+    assert ros.probe.wait_publishers("/imu/data_raw", timeout=60, procs=[node])
 
     def received() -> int:
         values = [diag_values(m, "input")[1].get("received") for m in diagnostics[-1:]]
@@ -488,6 +489,9 @@ def test_live_node_fed_by_play_publishes_what_the_offline_replay_wrote(ros, tmp_
             "/gyro/true_rate": {_stamp_ns(d): d for _, d in true_rate}}
     print(play.log())
     print(f"inputs: {n_inputs} played, {got_inputs} received by the node")
+    if diagnostics:                     # shown on a failure: what the node counted, and its log
+        print("node input diagnostics:", diag_values(diagnostics[-1], "input")[1])
+    print("node log (end):", node.log()[-3000:])
     skipped = _leading_inputs_missed(live, expected, bag_dir)
     if skipped:
         # The node's first input was a later one (its reader matched the player late, or the
@@ -565,7 +569,9 @@ def compare_live_with_offline(live: dict, expected: dict, missed_inputs: int,
         print(f"{topic}: offline {len(stamps)}, live {len(got)}, matching stamps {len(matched)}, "
               f"byte-identical {len(identical)}, first difference at "
               f"{'none' if first_diff is None else f'{(first_diff - stamps[0]) / 1e9:.3f} s'}, "
-              f"max |diff| {diff.max():.3e} rad/s, rms {np.sqrt((diff ** 2).mean()):.3e} rad/s")
+              + (f"max |diff| {diff.max():.3e} rad/s, rms {np.sqrt((diff ** 2).mean()):.3e} rad/s"
+                 if diff.size else "nothing to compare"))
+        assert got, f"no {topic} reading received live"
         assert len(matched) == len(got), (topic, len(matched), len(got))   # no stamp of its own
         assert len(matched) >= 0.98 * len(stamps), (topic, len(matched), len(stamps))
         assert all(got[s] == expected[topic][s] for s in matched
