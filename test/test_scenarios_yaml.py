@@ -119,6 +119,17 @@ BAD = [
      "must be one of"),
     (MINIMAL + "cross_axis: [{gyro_axis: x, term: gravity, note: n}]\n", "cross_axis[0].term",
      "must be one of"),
+    # finite but absurd: their squares overflow in the attitude integration
+    (MINIMAL + TERM.replace("amplitude: 1.0", "amplitude: 1e300"), "angular_velocity.z[0].amplitude",
+     "|x| <= 1e+06"),
+    (MINIMAL + "linear_velocity:\n  x: [{kind: constant, value: -2.0e6}]\n",
+     "linear_velocity.x[0].value", "|x| <= 1e+06"),
+    (MINIMAL + "linear_velocity:\n  x: [{kind: ramp_integral, slope: 1e200, start_s: 0, width_s: 1}]\n",
+     "linear_velocity.x[0].slope", "|x| <= 1e+06"),
+    (MINIMAL + "angular_velocity:\n  z: [{kind: random, psd: [[10, 1e300], [20, 1e300]]}]\n",
+     "angular_velocity.z[0].psd[0]", "psd must be <= 1e+12"),
+    (MINIMAL + "angular_velocity:\n  z: [{kind: random, psd: [[10, 1e11], [9000, 1e11]]}]\n",
+     "angular_velocity.z[0].psd", "rms"),
 ]
 
 
@@ -137,6 +148,15 @@ def test_bad_file_through_the_cli_exits_2(tmp_path, capsys):
     code, out, err = run(['scenario', 'show', str(path)], capsys)
     assert code == 2 and out == ''
     assert f'{path}: duration: unknown key' in err and 'Traceback' not in err
+
+
+def test_absurd_amplitude_through_bag_record_exits_2(tmp_path, capsys):
+    # a finite 1e300 rad/s used to pass the checks and crash the attitude integration
+    path = write(tmp_path, MINIMAL + TERM.replace("amplitude: 1.0", "amplitude: 1e300"))
+    code, out, err = run(['bag', 'record', str(path), '--out', str(tmp_path / 'bag')], capsys)
+    assert code == 2, err
+    assert f'{path}: angular_velocity.z[0].amplitude' in err and 'Traceback' not in err
+    assert not (tmp_path / 'bag').exists() or not any((tmp_path / 'bag').iterdir())
 
 
 # --------------------------------------------------------------------------- #

@@ -40,6 +40,12 @@ CROSS_AXIS_TERMS = ("omega_x_V", "V_dot", "omega_dot", "g")
 """The cross-axis inputs a note may name: omega x V, dV/dt, d omega/dt, gravity."""
 MAX_FREQUENCY_HZ = 1.0e4
 """Highest frequency a sinusoid, random term or coning may have [Hz]."""
+MAX_MAGNITUDE = 1.0e6
+"""Largest |amplitude|, |value|, |slope| and rms of a term (rad/s, m/s or their rates): far
+beyond any vehicle and gyro_node's rejection limits (so a file can still test those), small
+enough that the squares and products of the sampling and attitude integration stay finite."""
+MAX_PSD = MAX_MAGNITUDE ** 2
+"""Largest PSD breakpoint value [unit^2/Hz]: keeps the tone amplitudes' squares finite."""
 MAX_SEED = 2**63 - 1
 
 _REQUIRED, _OPTIONAL = True, False
@@ -53,20 +59,21 @@ _Loader.add_implicit_resolver(
     "tag:yaml.org,2002:float",
     re.compile(r"""^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"""),
     list("-+0123456789"))
-# kind -> {parameter: (required, kind of number)}; "real", "positive", "frequency", "phase"
+# kind -> {parameter: (required, kind of number)}; "real", "magnitude" (|x| <= MAX_MAGNITUDE),
+# "positive", "frequency"
 _TERM_PARAMS = {
-    "constant": {"value": (_REQUIRED, "real")},
-    "ramp": {"amplitude": (_REQUIRED, "real"), "start_s": (_REQUIRED, "real"),
+    "constant": {"value": (_REQUIRED, "magnitude")},
+    "ramp": {"amplitude": (_REQUIRED, "magnitude"), "start_s": (_REQUIRED, "real"),
              "width_s": (_REQUIRED, "positive")},
-    "ramp_integral": {"slope": (_REQUIRED, "real"), "start_s": (_REQUIRED, "real"),
+    "ramp_integral": {"slope": (_REQUIRED, "magnitude"), "start_s": (_REQUIRED, "real"),
                       "width_s": (_REQUIRED, "positive")},
-    "window": {"amplitude": (_REQUIRED, "real"), "start_s": (_REQUIRED, "real"),
+    "window": {"amplitude": (_REQUIRED, "magnitude"), "start_s": (_REQUIRED, "real"),
                "end_s": (_REQUIRED, "real"), "edge_s": (_REQUIRED, "positive")},
-    "pulse": {"amplitude": (_REQUIRED, "real"), "start_s": (_REQUIRED, "real"),
+    "pulse": {"amplitude": (_REQUIRED, "magnitude"), "start_s": (_REQUIRED, "real"),
               "width_s": (_REQUIRED, "positive")},
-    "sine": {"amplitude": (_REQUIRED, "real"), "frequency_hz": (_REQUIRED, "frequency"),
+    "sine": {"amplitude": (_REQUIRED, "magnitude"), "frequency_hz": (_REQUIRED, "frequency"),
              "phase_rad": (_OPTIONAL, "real")},
-    "cosine": {"amplitude": (_REQUIRED, "real"), "frequency_hz": (_REQUIRED, "frequency"),
+    "cosine": {"amplitude": (_REQUIRED, "magnitude"), "frequency_hz": (_REQUIRED, "frequency"),
                "phase_rad": (_OPTIONAL, "real")},
     "random": {},      # psd, seed, tones, of: checked by _random
 }
@@ -109,6 +116,8 @@ def _number(where: _Where, value: object, check: str = "real") -> float:
     number = float(value)
     if not math.isfinite(number):
         raise where.error(f"must be finite, got {value!r}")
+    if check == "magnitude" and not abs(number) <= MAX_MAGNITUDE:
+        raise where.error(f"must have |x| <= {MAX_MAGNITUDE:g}, got {value!r}")
     if check == "positive" and not number > 0.0:
         raise where.error(f"must be > 0, got {value!r}")
     if check == "frequency" and not 0.0 <= number <= MAX_FREQUENCY_HZ:
@@ -146,6 +155,8 @@ def _psd(where: _Where, value: object) -> tuple[tuple[float, float], ...]:
         s = _number(at, pair[1])
         if s < 0.0:
             raise at.error(f"psd must be >= 0, got {s!r}")
+        if s > MAX_PSD:
+            raise at.error(f"psd must be <= {MAX_PSD:g}, got {s!r}")
         if points and f <= points[-1][0]:
             raise at.error(f"frequencies must increase, got {f!r} after {points[-1][0]!r}")
         points.append((f, s))
@@ -163,6 +174,8 @@ def _random(where: _Where, data: dict, base_seed: int) -> dict:
     signal = RandomVibration(tuple(tuple(p) for p in resolved["psd"]),
                              seed=(base_seed + seed) % (MAX_SEED + 1),
                              tones=resolved["tones"], of=resolved["of"])
+    if not signal.rms <= MAX_MAGNITUDE:
+        raise where.at("psd").error(f"gives an rms of {signal.rms:.3g}; it must be <= {MAX_MAGNITUDE:g}")
     return {**resolved, "signal": signal}
 
 
@@ -322,5 +335,5 @@ def load_scenario_file(path: str | Path, seed: int | None = None) -> Scenario:
     return scenario_from_mapping(data, str(path), path.stem, seed)
 
 
-__all__ = ["AXES", "CROSS_AXIS_TERMS", "MAX_FREQUENCY_HZ", "load_scenario_file",
+__all__ = ["AXES", "CROSS_AXIS_TERMS", "MAX_FREQUENCY_HZ", "MAX_MAGNITUDE", "load_scenario_file",
            "scenario_from_mapping"]
