@@ -58,6 +58,13 @@ def test_interrupted_run_keeps_its_chunks_and_resumes(tmp_path):
         run_population(squares, 10, tmp_path, "t", {"table": "other"}, chunk_size=3, progress=False)
 
 
+def test_no_progress_bar_when_stderr_is_not_a_terminal(tmp_path, capsys):
+    # the rule of every bar (issue 11): off in pipes, logs and tests; pytest's stderr is no tty
+    rows = run_population(squares, 5, tmp_path, "t", {"table": "t"}, chunk_size=2, progress=True)
+    assert rows == squares(range(5))
+    assert capsys.readouterr().err == ""
+
+
 def _sample_table(out: Path, **runner) -> bytes:
     tolerances = load_tolerances("surface_micromachined")
     sample_population(tolerances, NOMINAL, 23, 5, out, **runner)

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 import os
+import sys
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Callable, Iterator, Sequence
@@ -148,8 +149,9 @@ def run_population(task: Task, n_devices: int, out_dir: Path, name: str, identit
     (out_dir / "chunks").mkdir(exist_ok=True)
     chunks = chunk_ranges(n_devices, chunk_size)
     missing = [c for c in chunks if not chunk_path(out_dir, name, c).exists()]
+    # a bar only on a terminal, as every bar of the package (cli/progress.py)
     with tqdm(total=n_devices, initial=n_devices - sum(map(len, missing)), unit="device",
-              desc=name, disable=not progress) as bar:
+              desc=name, file=sys.stderr, disable=not (progress and sys.stderr.isatty())) as bar:
         try:
             if workers == 0 and not scheduler:
                 _run_in_process(task, missing, out_dir, name, bar)
