@@ -2,6 +2,7 @@
 import dataclasses
 import math
 import os
+import re
 
 import pytest
 
@@ -17,6 +18,8 @@ from gyro_sim_ros.devices.file import (
     write_device_file,
 )
 from gyro_sim_ros.devices.presets import PRESET_NAMES, device_path, load_device, shipped_names
+from gyro_sim_ros.errors import ParameterError
+from gyro_sim_ros.sensor.chain import SensorChain
 from gyro_sim_ros.sensor.config import (
     DeviceConfig,
     DriveConfig,
@@ -165,3 +168,29 @@ def test_shipped_presets_load_and_rewrite_identically():
 def test_shipped_devices_found_without_ament_environment(monkeypatch):
     monkeypatch.delenv("AMENT_PREFIX_PATH", raising=False)
     assert load_device("tactical").name == "tactical"          # the source tree's config/devices
+
+
+@pytest.mark.parametrize("old, new, reason", [
+    ("output_rate_hz: 1000.0", "output_rate_hz: 1.0e9", "output_rate_hz 1e+09 Hz must not exceed"),
+    ("\n      length_m: 0.0003843123587260038", "\n      length_m: 1.0e30", "lpf_bandwidth_hz"),
+])
+def test_electronics_that_do_not_fit_the_raw_sampling_are_refused(tmp_path, old, new, reason):
+    # each field is valid alone; together they used to hang (ODR 1e9 Hz) or crash in scipy's
+    # butter (a beam resonating far below the low-pass); raw rate = 8 x f_drive (~153 kHz here)
+    text = device_path("consumer").read_text()
+    assert text.count(old) == 1
+    path = tmp_path / "bad.yaml"
+    path.write_text(text.replace(old, new))
+    expected = rf"{re.escape(str(path))}: sensor: .*{re.escape(reason)}.*raw sample rate"
+    with pytest.raises(DeviceFileError, match=expected):
+        read_device_file(path)
+
+
+def test_chain_refuses_an_odr_above_the_raw_sample_rate():
+    config = SensorConfig()
+    raw_hz = config.raw_sample_rate_hz
+    assert 8.0e4 < raw_hz < 9.0e4                     # 8 samples per period of ~10.4 kHz
+    fast = config.replace(electronics=dataclasses.replace(config.electronics, output_rate_hz=2.0 * raw_hz))
+    with pytest.raises(ParameterError, match="output_rate_hz"):
+        SensorChain(fast, 1, None)
+    SensorChain(config.replace(electronics=dataclasses.replace(config.electronics, output_rate_hz=raw_hz)), 1, None)

@@ -212,7 +212,12 @@ def parse_device_text(text: str, source: str = "<text>") -> DeviceFile:
     for required in ("name", "sensor"):
         if required not in data:
             raise DeviceFileError(f"{source}: {required}: missing (required)")
-    return from_plain(DeviceFile, data, "", source)
+    device = from_plain(DeviceFile, data, "", source)
+    try:
+        device.sensor.check_sampling()
+    except GyroSimError as exc:
+        raise DeviceFileError(f"{source}: sensor: {exc}") from None
+    return device
 
 
 def read_device_file(path: str | Path) -> DeviceFile:

@@ -125,6 +125,7 @@ class SensorChain:
 
     def __init__(self, config: SensorConfig, count: int, rng: np.random.Generator | None,
                  start_time_s: float = 0.0, backend: str | None = None) -> None:
+        config.check_sampling()
         self.backend = resolve_backend(backend)
         self.config = config
         self.count = count

@@ -401,3 +401,23 @@ class SensorConfig:
     def raw_sample_rate_hz(self) -> float:
         """Raw pick-off sample rate = samples_per_period x nominal drive frequency [Hz]."""
         return self.electronics.samples_per_period * self.nominal_drive_frequency_rad_s / (2 * math.pi)
+
+    def check_sampling(self) -> None:
+        """Raise ParameterError unless the electronics fit the raw sampling the drive frequency sets.
+
+        The raw rate is ``samples_per_period`` x the drive frequency: the sense and drive
+        low-passes must lie below its Nyquist frequency (a digital Butterworth filter needs it)
+        and the output data rate must not exceed it (a reading comes from raw samples). Each
+        field is valid alone, so only the whole configuration can say this (a 1e9 Hz ODR or a
+        beam so long that it resonates at a few Hz would otherwise hang or crash the chain).
+        """
+        raw_hz = self.raw_sample_rate_hz
+        where = (f"the raw sample rate (samples_per_period {self.electronics.samples_per_period} x "
+                 f"drive frequency {self.nominal_drive_frequency_rad_s / (2 * math.pi):.6g} Hz = {raw_hz:.6g} Hz)")
+        for name, value in (("electronics.lpf_bandwidth_hz", self.electronics.lpf_bandwidth_hz),
+                            ("drive.detector_bandwidth_hz", self.drive.detector_bandwidth_hz)):
+            if not value < raw_hz / 2.0:
+                raise ParameterError(f"{name} {value:g} Hz must be below half {where}")
+        if not self.electronics.output_rate_hz <= raw_hz:
+            raise ParameterError(f"electronics.output_rate_hz {self.electronics.output_rate_hz:g} Hz "
+                                 f"must not exceed {where}")
