@@ -41,3 +41,17 @@ def test_preset_meets_its_figures(name, tmp_path):
     assert got.range_deg_s == sheet.range_deg_s and got.nonlinearity_pct_fs < 0.1
     png = allan_plot(device, got, curves, tmp_path / "allan.png")
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20_000
+
+
+def test_shipped_devices_are_found_in_the_venv_without_ament(tmp_path, monkeypatch):
+    # `.venv/bin/gyro-sim --device consumer` runs without AMENT_PREFIX_PATH: the share files
+    # pip installed under sys.prefix must be found (they were not: "shipped: none found")
+    from gyro_sim_ros.devices import presets
+    folder = tmp_path / "share" / "gyro_sim_ros" / "config" / "devices"
+    folder.mkdir(parents=True)
+    (folder / "mine.yaml").write_text("format: x\n")
+    monkeypatch.delenv("AMENT_PREFIX_PATH", raising=False)
+    monkeypatch.setattr(presets.sys, "prefix", str(tmp_path))
+    assert presets.device_directory() == folder
+    assert presets.shipped_names() == ["mine"]
+    assert presets.device_path("mine") == folder / "mine.yaml"
