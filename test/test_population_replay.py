@@ -239,3 +239,22 @@ def test_sample_takes_the_nominal_device_from_a_device_file(tmp_path, capsys):
     consumer = read_rows(Path(tmp_path / "a" / "devices.csv"))
     table3 = read_rows(Path(tmp_path / "b" / "devices.csv"))
     assert consumer[0]["f_drive_hz"] != table3[0]["f_drive_hz"]
+
+
+def test_a_truncated_bag_is_replayed_up_to_its_last_complete_chunk_and_said_so(tmp_path, capsys):
+    """As ``bag replay``: a killed recorder's file (no metadata.yaml, cut mid-chunk) gives its complete chunks."""
+    from mcap.reader import make_reader
+    folder = bag.record_scenario("coning", tmp_path / "long", duration_s=8.0, compression="none")
+    mcap_path = next(folder.glob("*.mcap"))
+    with mcap_path.open("rb") as f:
+        first = make_reader(f).get_summary().chunk_indexes[0]
+    assert mcap_path.stat().st_size > first.chunk_start_offset + first.chunk_length + 1000   # several chunks
+    cut = tmp_path / "cut"
+    cut.mkdir()
+    (cut / "cut.mcap").write_bytes(mcap_path.read_bytes()[:first.chunk_start_offset + first.chunk_length + 500])
+    code, stdout, stderr = run_cli(["population", "replay", str(cut), "--n", "1", "--out", str(tmp_path / "out"),
+                                    "--workers", "0", "--no-progress"], capsys)
+    assert code == 0, stderr
+    assert "truncated:" in stdout and "recovered" in stdout
+    row = read_rows(tmp_path / "out" / "replay.csv")[0]
+    assert 0 < int(row["inputs"]) < 8000

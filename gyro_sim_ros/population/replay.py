@@ -29,7 +29,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from gyro_sim_ros.bag._rosbag2 import bag_reader, messages
+from gyro_sim_ros.bag._rosbag2 import bag_reader, messages, recovery_of
 from gyro_sim_ros.bag.replay import ReplayInput, advance_input, pipeline_of, replay_bag
 from gyro_sim_ros.bag.summary import ReplayTally
 from gyro_sim_ros.errors import InputError
@@ -122,18 +122,29 @@ def replay_rows(job: ReplayJob, indices: range) -> list[dict]:
 
 
 def bag_identity(path: Path) -> str:
-    """SHA-256 of a bag folder's metadata.yaml (its files, sizes and message counts)."""
-    return hashlib.sha256((Path(path) / "metadata.yaml").read_bytes()).hexdigest()
+    """SHA-256 of a bag folder's metadata.yaml (its files, sizes and message counts).
+
+    A bag without one (a recorder killed before it wrote it; a bare .mcap file): of its
+    files' names and sizes.
+    """
+    path = Path(path)
+    metadata = path / "metadata.yaml"
+    if metadata.is_file():
+        return hashlib.sha256(metadata.read_bytes()).hexdigest()
+    files = [path] if path.is_file() else sorted(f for f in path.iterdir() if f.is_file())
+    return hashlib.sha256("\n".join(f"{f.name} {f.stat().st_size}" for f in files).encode()).hexdigest()
 
 
 def replay_population(bag: Path, tolerances: ToleranceSet, nominal: SensorConfig, n_devices: int, seed: int,
                       out_dir: Path, *, topic: str | None = None, bags: int = 0, workers: int = 0,
                       scheduler: str | None = None, chunk_size: int = DEFAULT_CHUNK_SIZE, progress: bool = False,
                       calibration: Calibration | None = None, backend: str | None = None,
-                      calibration_mode: str = "nominal") -> list[dict]:
+                      calibration_mode: str = "nominal", notify=None) -> list[dict]:
     """Replay ``bag`` through ``n_devices`` devices; write ``OUT/replay.csv``, its summary, PNGs, bags.
 
-    The input topic is resolved (and the bag checked) here, before any device runs.
+    The input topic is resolved (and the bag checked) here, before any device runs; a truncated
+    bag is read up to its last complete chunk (as ``bag replay``), and ``notify(line)``, if
+    given, gets the line saying what was recovered.
     ``calibration``: the nominal device's (default: calibrated here); ``calibration_mode``: one
     of :data:`CALIBRATIONS` (module docstring), recorded in the rows, the summary and ``run.json``.
 
@@ -153,6 +164,9 @@ def replay_population(bag: Path, tolerances: ToleranceSet, nominal: SensorConfig
     out_dir, bag = Path(out_dir), Path(bag)
     with bag_reader(bag) as reader:
         topic = ReplayInput.resolve(reader, bag, topic).topic
+        recovery = recovery_of(reader)
+    if recovery is not None and notify is not None:
+        notify(f"truncated:  {recovery.line()}")
     if calibration is None:
         calibration = calibrate(nominal)
     job = ReplayJob(str(bag.resolve()), topic, tolerances, nominal, calibration, seed, backend, calibration_mode)

@@ -27,7 +27,7 @@ def cmd_population_replay(args: argparse.Namespace, nominal_of) -> int:
         rows = replay_population(args.bag, tolerances, nominal, args.n, args.seed, args.out, topic=args.topic,
                                  bags=args.bags, workers=args.workers, scheduler=args.scheduler,
                                  chunk_size=args.chunk_size, progress=not args.no_progress,
-                                 calibration_mode=args.calibration)
+                                 calibration_mode=args.calibration, notify=print)
     except PopulationInterruptedError as stop:
         print(stop)
         return 130
