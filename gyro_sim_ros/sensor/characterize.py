@@ -275,7 +275,8 @@ def characterize(preset: str = "table3", out_dir: str | Path = "out/sensor", see
     width = max(len(r[0]) for r in rows)
     for name, value, unit in rows:
         print(f"  {name:<{width}}  {value:>16}  {unit}")
-    print("  cross-axis matrix d out_i / d omega_j [%] (row i = output axis):")
+    print("  cross-axis sensitivity d out_i / d omega_j [%] (row i = output axis; off-diagonal only:")
+    print("  the diagonal, the scale factor itself, is shown as 0):")
     for row in cross:
         print("    " + "  ".join(f"{v:10.2e}" for v in row))
     print(f"  (calibration {t_cal:.1f} s; total {time.perf_counter() - t_start:.1f} s; "
