@@ -51,7 +51,8 @@ def test_shipped_devices_are_found_in_the_venv_without_ament(tmp_path, monkeypat
     folder.mkdir(parents=True)
     (folder / "mine.yaml").write_text("format: x\n")
     monkeypatch.delenv("AMENT_PREFIX_PATH", raising=False)
-    monkeypatch.setattr(presets.sys, "prefix", str(tmp_path))
+    from gyro_sim_ros import shared_files
+    monkeypatch.setattr(shared_files.sys, "prefix", str(tmp_path))
     assert presets.device_directory() == folder
     assert presets.shipped_names() == ["mine"]
     assert presets.device_path("mine") == folder / "mine.yaml"

@@ -6,32 +6,18 @@ argument is a path to a YAML file or a shipped name.
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 from gyro_sim_ros.devices.file import DeviceFile, DeviceFileError, read_device_file
+from gyro_sim_ros.shared_files import config_directory
 
 #: The grade presets, fitted by ``gyro-sim device fit`` (docs/DEVICES.md), and the paper's device.
 PRESET_NAMES = ("paper_table3", "consumer", "automotive", "tactical")
 
 
 def device_directory() -> Path:
-    """Return the installed config/devices folder, else the source tree's.
-
-    Installed: this interpreter's prefix (``pip install`` into a venv puts the share files
-    there, and ``.venv/bin/gyro-sim`` runs without ``AMENT_PREFIX_PATH``), else the ament index.
-    """
-    installed = Path(sys.prefix) / "share" / "gyro_sim_ros" / "config" / "devices"
-    if installed.is_dir():
-        return installed
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        path = Path(get_package_share_directory("gyro_sim_ros")) / "config" / "devices"
-        if path.is_dir():
-            return path
-    except (ImportError, LookupError, ValueError, OSError):     # OSError: AMENT_PREFIX_PATH unset
-        pass
-    return Path(__file__).resolve().parents[2] / "config" / "devices"
+    """Return the folder of the shipped device files (``shared_files.config_directory``)."""
+    return config_directory("devices")
 
 
 def shipped_names() -> list[str]:

@@ -255,12 +255,9 @@ def parse_tolerances(data: object, config: SensorConfig | None = None) -> Tolera
 
 
 def tolerance_dir() -> Path:
-    """Return the folder of the built-in tolerance files (installed share/ or the source tree)."""
-    import sys
-    installed = Path(sys.prefix) / "share" / "gyro_sim_ros" / "config" / "tolerances"
-    if installed.is_dir():
-        return installed
-    return Path(__file__).resolve().parents[2] / "config" / "tolerances"
+    """Return the folder of the built-in tolerance files (``shared_files.config_directory``)."""
+    from gyro_sim_ros.shared_files import config_directory
+    return config_directory("tolerances")
 
 
 def load_tolerances(name_or_path: str | Path, config: SensorConfig | None = None) -> ToleranceSet:

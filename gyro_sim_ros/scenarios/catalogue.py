@@ -11,33 +11,25 @@ from __future__ import annotations
 
 import functools
 import os
-import sys
 from pathlib import Path
 
 from gyro_sim_ros.errors import InputError
 from gyro_sim_ros.scenarios.definition import load_scenario_file
 from gyro_sim_ros.scenarios.scenario import Scenario
+from gyro_sim_ros.shared_files import config_directory
 
-_SHARE = Path("share") / "gyro_sim_ros" / "config" / "scenarios"
 _SUFFIXES = (".yaml", ".yml")
 
 
 def builtin_directory() -> Path:
-    """Return the folder holding the built-in scenario files.
+    """Return the folder holding the built-in scenario files (``shared_files.config_directory``).
 
     Raises
     ------
     InputError
         If no installed or source copy is found.
     """
-    prefixes = [sys.prefix, *os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep)]
-    candidates = [Path(p) / _SHARE for p in prefixes if p]
-    candidates.append(Path(__file__).resolve().parents[2] / "config" / "scenarios")
-    for folder in candidates:
-        if folder.is_dir() and any(folder.glob("*.yaml")):
-            return folder
-    raise InputError("the built-in scenario files are not installed (looked in "
-                     + ", ".join(str(c) for c in candidates) + ")")
+    return config_directory("scenarios")
 
 
 @functools.cache
