@@ -24,8 +24,16 @@ from typing import Callable, NamedTuple
 
 import numpy as np
 
-from gyro_sim_ros.motion_input import GravityMode, MotionEstimator, MotionLimits, Mounting, RawSample, Rejection
-from gyro_sim_ros.physics.motion import BaseMotion, MotionBlock
+from gyro_sim_ros.motion_input import (
+    GravityMode,
+    MotionEstimator,
+    MotionLimits,
+    Mounting,
+    RawSample,
+    Rejection,
+    SampleBlock,
+)
+from gyro_sim_ros.physics.motion import BaseMotion
 
 #: Model time of the first sample after a start or a reset [ns].
 MODEL_T0_NS = 1_000_000_000
@@ -242,25 +250,26 @@ class InputPipeline:
         self.last_accepted_ns = ns
         self.last_model_t = model_t
 
-    def push_block(self, samples: list,
+    def push_block(self, samples: SampleBlock,
                    push_one: Callable[[RawSample, int], Advance | None] | None = None) -> BlockAdvance:
         """Take a block of input samples: the readings of :meth:`push` of each, in one result.
 
         Parameters
         ----------
-        samples : list of (RawSample or None, int)
-            The samples and their stamps [ns]; None: an input that never reached the pipeline
-            (it did not decode): no readings.
+        samples : SampleBlock
+            The samples and their stamps [ns]; a sample that did not decode (``raw(i)`` None)
+            makes no readings.
         push_one : callable or None
             ``push_one(raw, ns)`` -> an Advance, or None (rejected, failed): how a sample that
-            is not the plain case (:meth:`plain_time`) is pushed; default :meth:`push`.
+            is not the plain case is pushed; default :meth:`push`.
 
-        The plain samples go through the estimator one by one, as in :meth:`push`, and their
-        motions to the triad in runs (``update_block``: the same readings as ``update_rows``
-        per sample); any other sample ends the run and goes through ``push_one``. So the
-        readings, stamps, counts and the state afterwards are those of pushing the samples one
-        by one; a plain sample cannot make the triad raise (its model time is past the triad's,
-        the estimator having accepted it), so a run never stops half-way.
+        Runs of plain samples (:meth:`plain_time`'s and the estimator's screens:
+        ``MotionEstimator.push_plain``) go through the estimator on the block's arrays and to
+        the triad at once (``update_block``: the same readings as ``update_rows`` per sample);
+        any other sample ends the run and goes through ``push_one``. So the readings, stamps,
+        counts and the state afterwards are those of pushing the samples one by one; a plain
+        sample cannot make the triad raise (its model time is past the triad's, the estimator
+        having accepted it), so a run never stops half-way.
 
         Returns
         -------
@@ -269,42 +278,44 @@ class InputPipeline:
         push_one = push_one or self._push_or_none
         counts = [0] * len(samples)
         parts: list[tuple] = []
-        run_t: list[float] = []
-        run_motions: list[BaseMotion] = []
-        run_inputs: list[int] = []
-
-        def flush() -> None:
-            if run_t:
-                stamps, floats, flags, ends = self.triad.update_block(
-                    run_t, MotionBlock.from_motions(run_motions))
+        ns_all = np.array(samples.ns, dtype=np.int64)
+        i = 0
+        while i < len(samples):
+            model_t = self._plain_times(ns_all[i:])
+            taken, motions = self.estimator.push_plain(model_t, samples, i)
+            if taken:
+                stamps, floats, flags, ends = self.triad.update_block(model_t[:taken], motions)
                 parts.append((self._stamps_ns(stamps), floats, flags))
-                for i, n in zip(run_inputs, np.diff(ends, prepend=0).tolist(), strict=True):
-                    counts[i] = n
-                run_t.clear()
-                run_motions.clear()
-                run_inputs.clear()
-        for i, (raw, ns) in enumerate(samples):
-            if raw is None:
-                continue
-            model_t = self.plain_time(ns)
-            if model_t is None:
-                flush()
-                advance = push_one(raw, ns)
+                counts[i:i + taken] = np.diff(ends, prepend=0).tolist()
+                run_t = model_t[:taken].tolist()
+                for t in run_t:
+                    self._note_period(t)
+                    self.last_model_t = t
+                self._commit(samples.ns[i + taken - 1], run_t[-1], motions.motion(taken - 1))
+                i += taken
+            if i < len(samples):            # not plain: the per-sample way
+                raw = samples.raw(i)
+                advance = None if raw is None else push_one(raw, samples.ns[i])
                 if advance is not None and advance.stamps:
                     parts.append((self._stamps_ns(advance.stamps), np.array(advance.floats, dtype=float),
                                   np.array(advance.flags, dtype=bool)))
                     counts[i] = len(advance.stamps)
-                continue
-            result = self.estimator.push(raw, stamp_s=model_t)
-            if type(result) is Rejection:
-                continue
-            self._note_period(model_t)
-            self._commit(ns, model_t, result.motion)
-            run_t.append(model_t)
-            run_motions.append(result.motion)
-            run_inputs.append(i)
-        flush()
+                i += 1
         return BlockAdvance.of(parts, counts)
+
+    def _plain_times(self, ns: np.ndarray) -> np.ndarray:
+        """Return the model times [s] of the leading stamps ``ns`` that :meth:`plain_time` finds plain.
+
+        Each judged as if the ones before it were accepted (the estimator's screen decides).
+        """
+        last_ns = self.last_accepted_ns
+        if self.triad is None or last_ns is None or len(ns) == 0:
+            return np.zeros(0)
+        model_t = (ns - self.origin_ns) / 1e9
+        before_ns = np.concatenate([[last_ns], ns[:-1]])
+        before_t = np.concatenate([[self.last_model_t], model_t[:-1]])
+        ok = (ns > 0) & ~(ns < before_ns - self.jump_ns) & ~(model_t - before_t > self.max_step_s)
+        return model_t if ok.all() else model_t[:int(np.argmin(ok))]
 
     def _push_or_none(self, raw: RawSample, ns: int) -> Advance | None:
         result = self.push(raw, ns)

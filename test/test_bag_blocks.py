@@ -27,7 +27,7 @@ import yaml
 from gyro_sim_ros import bag
 from gyro_sim_ros.bag.replay import node_pipeline
 from gyro_sim_ros.errors import InputError
-from gyro_sim_ros.motion_input import RawSample, Rejection
+from gyro_sim_ros.motion_input import RawSample, Rejection, SampleBlock
 from gyro_sim_ros.pipeline import MODEL_T0_NS
 from gyro_sim_ros.sensor import SensorConfig, calibrate
 
@@ -85,7 +85,7 @@ def test_push_block_equals_push_one_by_one(calibration):
     block.spare = block.make_triad(MODEL_T0_NS / 1e9)
     parts, at = [], 0
     for size in (1, 37, 100, 2, 120, 1000):         # blocks of several sizes, cut anywhere
-        parts.append(block.push_block(samples[at:at + size]))
+        parts.append(block.push_block(SampleBlock.of_raw(samples[at:at + size])))
         at += size
     ends = np.concatenate([p.ends + sum(len(q.stamps_ns) for q in parts[:i])
                            for i, p in enumerate(parts)])

@@ -3,11 +3,11 @@
 The bag ``scenario record`` + ``bag replay --copy-others`` would give, byte for byte, made in
 blocks of :data:`BLOCK_INPUTS` samples (the whole input is known in advance):
 
-* the scenario is sampled as arrays (:mod:`gyro_sim_ros.bag.scenario_blocks`), and the node's
-  RawSamples of each block made from them as the node's decoder would;
+* the scenario is sampled as arrays (:mod:`gyro_sim_ros.bag.scenario_blocks`), the node's
+  inputs of each block the same arrays (a SampleBlock, the fields the node's decoder reads);
 * the node's pipeline takes the block (:meth:`~gyro_sim_ros.pipeline.InputPipeline.push_block`:
-  the estimator per sample, the triad in runs, any sample that is not the plain case through
-  the replay's per-input push);
+  the estimator and the triad on runs of plain samples, any sample that is not the plain
+  case through the replay's per-input push);
 * a second process (:mod:`gyro_sim_ros.bag.writer_process`) encodes the input, truth and
   output messages and writes and compresses the MCAP, on the other core, in the replay's
   message order (input, its readings, truth).
@@ -32,7 +32,7 @@ from gyro_sim_ros.bag.replay import (
     published_variance,
     push_input,
 )
-from gyro_sim_ros.bag.scenario_blocks import BlockEncoder, InputBlock, ScenarioInput, input_blocks, raw_samples
+from gyro_sim_ros.bag.scenario_blocks import BlockEncoder, InputBlock, ScenarioInput, input_blocks, sample_block
 from gyro_sim_ros.bag.summary import ReplaySummary, ReplayTally
 from gyro_sim_ros.bag.topics import START_NS, TRUTH_TOPIC, VECTOR3STAMPED
 from gyro_sim_ros.bag.writer_process import Block, WriterProcess
@@ -130,13 +130,13 @@ def _block(inputs: InputBlock, scenario_input: ScenarioInput, pipeline,
            tally: ReplayTally) -> Block:
     """Push a block of the scenario's samples through the node's pipeline (as the replay does).
 
-    The samples as the node's decoder makes them (:func:`raw_samples`), then
+    The samples as the node's decoder reads them, as arrays (:func:`sample_block`), then
     :meth:`InputPipeline.push_block`, whose samples that are not the plain case go through
     the replay's own per-input push.
     """
     for ns in inputs.log_ns:
         tally.count_input(ns)
-    samples = raw_samples(scenario_input.message_type, scenario_input.frame_id, inputs)
+    samples = sample_block(scenario_input.message_type, scenario_input.frame_id, inputs)
     readings = pipeline.push_block(samples, lambda raw, ns: push_input(pipeline, raw, ns, tally))
     return Block(inputs, readings.ends, readings.stamps_ns, readings.floats, readings.flags)
 

@@ -5,9 +5,10 @@ at a time (:func:`input_blocks`: :func:`gyro_sim_ros.scenarios.iter_state_blocks
 stamped as :func:`~gyro_sim_ros.bag.record.serialized_samples` stamps them), and each block
 is used twice:
 
-* :func:`raw_samples` (main process): the :class:`~gyro_sim_ros.motion_input.RawSample` s the
-  node's decoder (:mod:`gyro_sim_ros.ros.cdr`) makes of the block's base-motion messages,
-  built from the same floats without the CDR round trip (float64 in CDR is exact, so they are
+* :func:`sample_block` (main process): the block's samples as the node's decoder
+  (:mod:`gyro_sim_ros.ros.cdr`) reads its base-motion messages, as arrays (a
+  :class:`~gyro_sim_ros.motion_input.SampleBlock`, whose ``raw(i)`` is the decoder's RawSample),
+  the same floats without the CDR round trip (float64 in CDR is exact, so they are
   equal bit for bit: ``test_bag_blocks.py`` checks them against the decoder for every message
   type);
 * :class:`BlockEncoder` (writer process): the base-motion and truth CDR of the block, the
@@ -33,7 +34,7 @@ from gyro_sim_ros.bag.record import (
     truth_template,
 )
 from gyro_sim_ros.bag.topics import MESSAGE_TYPES, NS_PER_S
-from gyro_sim_ros.motion_input import RawSample
+from gyro_sim_ros.motion_input import RawSample, SampleBlock
 from gyro_sim_ros.scenarios import StateBlock, iter_state_blocks
 
 
@@ -93,28 +94,29 @@ def input_blocks(name: str, rate_hz: float, duration_s: float | None, message_ty
                          max(1, int(length_s * float(rate_hz)) + 1), blocks())
 
 
-def raw_samples(message_type: str, frame_id: str, block: InputBlock) -> list[tuple[RawSample, int]]:
-    """Return (RawSample, stamp [ns]) of each sample as the node's decoder gives them.
+def sample_block(message_type: str, frame_id: str, block: InputBlock) -> SampleBlock:
+    """Return the samples as the node's decoder gives them, as a :class:`SampleBlock`.
 
     The decoder of the base-motion message :func:`input_blocks` records for ``message_type``
     (``decode_twist_stamped``, ``decode_imu``, ``decode_odometry``: the header stamp, the
     frame, the fields the message carries, a present covariance, an all-zero quaternion as
-    None).
+    None: ``SampleBlock.raw``).
     """
     s = block.states
-    w = s.angular_velocity.tolist()
-    rows = zip(block.log_ns, w, strict=True)
+    w = s.angular_velocity
     if message_type == "twist_stamped":
-        return [(RawSample(ns / NS_PER_S, tuple(wk), linear_velocity=tuple(vk), frame_id=frame_id), ns)
-                for (ns, wk), vk in zip(rows, s.linear_velocity.tolist(), strict=True)]
-    orientations = [None if not any(q) else tuple(q) for q in s.orientation.tolist()]
+        return SampleBlock(block.log_ns, w, linear_velocity=s.linear_velocity, frame_id=frame_id)
     if message_type == "imu":
-        return [(RawSample(ns / NS_PER_S, tuple(wk), specific_force=tuple(fk), orientation=q,
-                           frame_id=frame_id), ns)
-                for (ns, wk), fk, q in zip(rows, s.specific_force.tolist(), orientations, strict=True)]
-    return [(RawSample(ns / NS_PER_S, tuple(wk), linear_velocity=tuple(vk), orientation=q,
-                       frame_id=frame_id), ns)
-            for (ns, wk), vk, q in zip(rows, s.linear_velocity.tolist(), orientations, strict=True)]
+        return SampleBlock(block.log_ns, w, specific_force=s.specific_force, orientation=s.orientation,
+                           frame_id=frame_id)
+    return SampleBlock(block.log_ns, w, linear_velocity=s.linear_velocity, orientation=s.orientation,
+                       frame_id=frame_id)
+
+
+def raw_samples(message_type: str, frame_id: str, block: InputBlock) -> list[tuple[RawSample, int]]:
+    """Return (RawSample, stamp [ns]) of each sample of :func:`sample_block`."""
+    samples = sample_block(message_type, frame_id, block)
+    return [(samples.raw(i), ns) for i, ns in enumerate(block.log_ns)]
 
 
 class BlockEncoder:
@@ -140,4 +142,4 @@ class BlockEncoder:
                 self.truth.encode_many(sec, nanosec, s.angular_acceleration))
 
 
-__all__ = ["BlockEncoder", "InputBlock", "ScenarioInput", "input_blocks", "raw_samples"]
+__all__ = ["BlockEncoder", "InputBlock", "ScenarioInput", "input_blocks", "raw_samples", "sample_block"]

@@ -12,7 +12,7 @@ IMU :class:`Mounting` and its rigid-body transform),
 :mod:`~gyro_sim_ros.motion_input.samples` (what goes in and comes out),
 :mod:`~gyro_sim_ros.motion_input.settings` (the estimator's limits and gravity mode),
 :mod:`~gyro_sim_ros.motion_input.estimator` (checks, derivative estimation, gravity
-model).
+model), :mod:`~gyro_sim_ros.motion_input.block_estimator` (the estimator on a block's arrays).
 """
 
 from gyro_sim_ros.motion_input.estimator import MotionEstimator
@@ -23,7 +23,7 @@ from gyro_sim_ros.motion_input.frames import (
     quaternion_from_rpy,
     quaternion_to_matrix,
 )
-from gyro_sim_ros.motion_input.samples import MotionSample, RawSample, Rejection, RejectReason
+from gyro_sim_ros.motion_input.samples import MotionSample, RawSample, Rejection, RejectReason, SampleBlock
 from gyro_sim_ros.motion_input.settings import GravityMode, MotionLimits
 
 __all__ = [
@@ -36,6 +36,7 @@ __all__ = [
     "RawSample",
     "RejectReason",
     "Rejection",
+    "SampleBlock",
     "gravity_in_body",
     "quaternion_from_rpy",
     "quaternion_to_matrix",

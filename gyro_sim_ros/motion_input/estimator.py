@@ -71,6 +71,7 @@ from __future__ import annotations
 import math
 
 from gyro_sim_ros.errors import ParameterError
+from gyro_sim_ros.motion_input.block_estimator import PlainBlocks
 from gyro_sim_ros.motion_input.frames import (
     QUATERNION_NORM_TOLERANCE,
     WORLD_GRAVITY_M_S2,
@@ -141,7 +142,7 @@ def _non_finite(s: RawSample, stamp: float) -> Rejection | None:
 # --------------------------------------------------------------------------- #
 # Estimator
 # --------------------------------------------------------------------------- #
-class MotionEstimator:
+class MotionEstimator(PlainBlocks):
     """Validate raw samples and turn them into IMU-frame :class:`BaseMotion`.
 
     Parameters
@@ -160,7 +161,8 @@ class MotionEstimator:
     apply from the next sample). Statistics: :attr:`counts` (rejections by
     reason), :attr:`accepted`, :attr:`gap_count`, :attr:`saturated` (clipped
     derivative estimates), :attr:`last_stamp_s` (setting it to None makes the
-    next sample start afresh, like :meth:`reset`).
+    next sample start afresh, like :meth:`reset`). :meth:`push_plain` pushes a block's
+    plain samples at once (:mod:`~gyro_sim_ros.motion_input.block_estimator`).
     """
 
     def __init__(self, limits: MotionLimits | None = None, mounting: Mounting | None = None,

@@ -4,7 +4,8 @@ A :class:`RawSample` is one input message's content as the message conversions
 (:mod:`gyro_sim_ros.ros.conversions`, :mod:`gyro_sim_ros.ros.cdr`) read it,
 unvalidated; :meth:`~gyro_sim_ros.motion_input.estimator.MotionEstimator.push`
 answers with a :class:`MotionSample` (accepted: the IMU's base motion) or a
-:class:`Rejection` (a :class:`RejectReason` and a detail for the log).
+:class:`Rejection` (a :class:`RejectReason` and a detail for the log). A
+:class:`SampleBlock` holds N samples as arrays, for the block path.
 
 The vectors are tuples of Python floats rather than arrays: the node builds one
 sample per input message at up to 1 kHz, and at this size every numpy call
@@ -14,6 +15,7 @@ costs more than the arithmetic done on the values.
 from __future__ import annotations
 
 import enum
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -151,3 +153,76 @@ class MotionSample:
         d["stamp_s"] = stamp_s
         d["motion"] = motion
         d["restarted"] = restarted
+
+
+@dataclass(frozen=True)
+class SampleBlock:
+    """N consecutive input samples as arrays: the fields their :class:`RawSample` s would hold.
+
+    For the block path (``InputPipeline.push_block``, ``MotionEstimator.push_plain``), which
+    screens and estimates on the arrays and makes a :class:`RawSample` (:meth:`raw`) only for a
+    sample that goes the per-sample way. A row of NaN angular velocity never passes the block
+    screen, so such a row is how :meth:`of_raw` marks a sample that must go that way.
+
+    Attributes
+    ----------
+    ns : list of int
+        The stamps [ns] (RawSample.stamp_s is ns / 1e9, computed on the int).
+    angular_velocity : ndarray (N, 3)
+    linear_velocity, specific_force : ndarray (N, 3) or None
+        None: no sample of the block has the field.
+    orientation : ndarray (N, 4) or None
+        An all-zero row is a sample without orientation (None), as the decoders have it.
+    frame_id : str or None
+        Every sample's frame.
+    raws : list of (RawSample or None) or None
+        The samples themselves if they exist already (:meth:`of_raw`); None: a sample that
+        did not decode (no readings).
+    """
+
+    ns: list
+    angular_velocity: np.ndarray
+    linear_velocity: np.ndarray | None = None
+    specific_force: np.ndarray | None = None
+    orientation: np.ndarray | None = None
+    frame_id: str | None = None
+    raws: list | None = None
+
+    def __len__(self) -> int:
+        return len(self.ns)
+
+    def raw(self, i: int) -> RawSample | None:
+        """Return sample ``i`` as a RawSample (None if it did not decode)."""
+        if self.raws is not None:
+            return self.raws[i]
+        v, f, q = self.linear_velocity, self.specific_force, self.orientation
+        q_i = None if q is None else tuple(q[i].tolist())
+        return RawSample(self.ns[i] / 1_000_000_000, tuple(self.angular_velocity[i].tolist()),
+                         linear_velocity=None if v is None else tuple(v[i].tolist()),
+                         specific_force=None if f is None else tuple(f[i].tolist()),
+                         orientation=None if q_i is None or not any(q_i) else q_i,
+                         frame_id=self.frame_id)
+
+    @classmethod
+    def of_raw(cls, samples: list) -> SampleBlock:
+        """Return the block of (RawSample or None, ns) pairs, as they are.
+
+        The fields and frame are those of the first sample; a sample that did not decode or
+        differs in which fields it has, or in its frame, is marked for the per-sample way.
+        """
+        raws = [raw for raw, _ in samples]
+        first = next((raw for raw in raws if raw is not None), None)
+        names = ("linear_velocity", "specific_force", "orientation")
+        has = [first is not None and getattr(first, name) is not None for name in names]
+        frame = None if first is None else first.frame_id
+
+        def regular(raw) -> bool:
+            return raw is not None and raw.angular_velocity is not None and raw.frame_id == frame \
+                and [getattr(raw, name) is not None for name in names] == has
+
+        def column(name: str, width: int) -> np.ndarray:
+            return np.array([getattr(raw, name) if regular(raw) else (math.nan,) * width
+                             for raw in raws], dtype=float).reshape(-1, width)
+        optional = [column(name, width) if present else None
+                    for name, width, present in zip(names, (3, 3, 4), has, strict=True)]
+        return cls([ns for _, ns in samples], column("angular_velocity", 3), *optional, frame, raws)
