@@ -7,7 +7,7 @@ does sample by sample, for the leading samples of a :class:`SampleBlock` that pa
 sample. The same floating-point operations in the same order (numpy's elementwise operations
 are IEEE double, as Python's float operators; no sums that numpy would reorder), so the
 motions, counts and state afterwards are those of pushing the samples one by one, bit for bit
-(``test_block_estimator.py``). Only the derivative low-pass is a recurrence: a loop on floats.
+(``test_block_estimator.py``). Only the derivative low-pass is a recurrence: ``itertools.accumulate`` on floats.
 
 Anything else (the first sample whose screen fails, a sample whose fields the state does not
 fit, a mounting that is not the identity) is left to :meth:`MotionEstimator.push`, the one
@@ -15,6 +15,8 @@ implementation of the rules.
 """
 
 from __future__ import annotations
+
+from itertools import accumulate
 
 import numpy as np
 
@@ -57,16 +59,29 @@ def _differences(previous: tuple, rows: np.ndarray, dt: np.ndarray, limit: float
     return d, clipped
 
 
-def _low_pass(state: tuple, d: np.ndarray, alpha: np.ndarray, restarted: np.ndarray) -> list:
-    """``y_k = y_{k-1} + alpha_k (d_k - y_{k-1})`` row by row from ``state``; zero at a restart."""
-    s0, s1, s2 = state
-    out = []
-    for (d0, d1, d2), a, r in zip(d.tolist(), alpha.tolist(), restarted.tolist(), strict=True):
-        if r:
-            s0 = s1 = s2 = 0.0
-        else:
-            s0, s1, s2 = s0 + a * (d0 - s0), s1 + a * (d1 - s1), s2 + a * (d2 - s2)
-        out.append((s0, s1, s2))
+def _step(state: float, quotient_and_alpha: tuple) -> float:
+    d, alpha = quotient_and_alpha
+    return state + alpha * (d - state)
+
+
+def _low_pass(state: tuple, d: np.ndarray, alpha: np.ndarray, restarted: np.ndarray) -> np.ndarray:
+    """``y_k = y_{k-1} + alpha_k (d_k - y_{k-1})`` row by row from ``state``; zero at a restart.
+
+    Per component and per stretch between restarts (``itertools.accumulate``: the recurrence
+    in C but for the step itself); returns the (n, 3) rows.
+    """
+    n = len(alpha)
+    out = np.zeros((n, 3))
+    cuts = np.flatnonzero(restarted).tolist()
+    stretches = [(0, cuts[0] if cuts else n, False)] + [
+        (at + 1, end, True) for at, end in zip(cuts, (cuts + [n])[1:], strict=True)]
+    alphas = alpha.tolist()
+    for c in range(3):
+        column = d[:, c].tolist()
+        for lo, hi, from_zero in stretches:
+            if lo < hi:
+                steps = zip(column[lo:hi], alphas[lo:hi], strict=True)
+                out[lo:hi, c] = list(accumulate(steps, _step, initial=0.0 if from_zero else state[c]))[1:]
     return out
 
 
@@ -116,8 +131,8 @@ class PlainBlocks:
         else:
             d_v, clipped_v = _differences(v[0] if last is None else self._last_v, v, dt, max_force)
             clipped = clipped | clipped_v
-            acceleration = np.array(_low_pass(self._v_dot, d_v, alpha, restarted)).reshape(-1, 3)
-        fields = (velocity, acceleration, w, np.array(w_dot).reshape(-1, 3), gravity)
+            acceleration = _low_pass(self._v_dot, d_v, alpha, restarted)
+        fields = (velocity, acceleration, w, w_dot, gravity)
         # push's defensive check (cannot fail within finite limits): a row that is not finite
         # ends the run, and push rejects it
         n = _prefix(np.logical_and.reduce([np.isfinite(f).all(axis=1) for f in fields]))
