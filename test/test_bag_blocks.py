@@ -349,3 +349,30 @@ def test_block_writes_and_counts_equal_write_reading_per_reading():
     assert block.writer.written == one.writer.written
     assert dataclasses.asdict(block_tally) == dataclasses.asdict(one_tally)
     assert one_tally.non_finite == 2 and 0 < one_tally.unlocked and 0 < one_tally.outputs
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="F_GETPIPE_SZ is Linux's")
+def test_the_block_pipe_holds_several_blocks(tmp_path):
+    """The main process hands a block over without waiting for the writer to be in recv.
+
+    A block of 500 inputs pickles to ~170 KB: the default 64 KiB pipe made the main process
+    wait whenever the writer was busy (0.45 s of a 30 s record's 1.9 s wall, measured).
+    """
+    import fcntl
+
+    from gyro_sim_ros.bag._rosbag2 import prepare_out_dir
+    from gyro_sim_ros.bag.replay import ReplayInput
+    from gyro_sim_ros.bag.scenario_bag import scenario_connection
+    from gyro_sim_ros.bag.topics import TRUTH_TOPIC, VECTOR3STAMPED
+    from gyro_sim_ros.bag.writer_process import PIPE_BYTES, WriterProcess
+    source = ReplayInput.of_connections(Path("scenario:x"), [scenario_connection(1, "/base_motion",
+                                                                                 "geometry_msgs/msg/TwistStamped")],
+                                        [scenario_connection(2, TRUTH_TOPIC, VECTOR3STAMPED)], 0)
+    out = prepare_out_dir(tmp_path / "bag")
+    with WriterProcess(out, source, np.zeros(3), "none", lambda inputs: None) as writer:
+        size = fcntl.fcntl(writer.conn.fileno(), fcntl.F_GETPIPE_SZ)
+        limit = int(Path("/proc/sys/fs/pipe-max-size").read_text())
+        assert size >= min(PIPE_BYTES, limit) >= 3 * 170_000
+        writer.abort()
+    assert not writer.process.is_alive()
+    assert not out.exists() or not any(out.iterdir())

@@ -19,11 +19,16 @@ Lifetime and signals (:class:`WriterProcess`, a context manager):
 * the child finalizes the bag and exits when the pipe closes (the main process killed), and
   is joined (at worst killed) on every way out of the ``with`` block: no orphan process.
 
-The pipe's buffer bounds the blocks in flight: a main process ahead of the writer waits.
+Blocks go down a one-way pipe whose kernel buffer is raised to hold several blocks
+(:data:`PIPE_BYTES`, Linux ``F_SETPIPE_SZ``; the default 64 KiB holds less than one): the
+main process hands a block over without waiting for the child to be in ``recv``, and waits
+only when the child is that far behind. The child's answer (done, aborted, an error) comes
+back on a second pipe.
 """
 
 from __future__ import annotations
 
+import fcntl
 import multiprocessing
 import signal
 from pathlib import Path
@@ -41,6 +46,9 @@ from gyro_sim_ros.errors import InputError
 #: How long the main process waits for the child to finish the bag [s].
 _JOIN_TIMEOUT_S = 120.0
 _ABORT = "abort"
+#: Kernel buffer asked for the block pipe [bytes]: ~6 blocks of 500 inputs (170 KB each); the
+#: unprivileged maximum of a default Linux (``/proc/sys/fs/pipe-max-size``).
+PIPE_BYTES = 1 << 20
 
 
 class Block(NamedTuple):
@@ -150,12 +158,13 @@ class _AbortError(Exception):
     """The main process gave up: the bag is removed."""
 
 
-def _child(conn, parent_end, out_path: Path, source: ReplayInput, variance: np.ndarray,
+def _child(conn, answer, parent_ends: tuple, out_path: Path, source: ReplayInput, variance: np.ndarray,
            compression: str, encode_inputs: Callable) -> None:
-    """Write the blocks received until the end (None), an abort or EOF (the child process)."""
+    """Write the blocks received on ``conn`` until the end (None), an abort or EOF; answer on ``answer``."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
-    parent_end.close()          # forked with it: else the pipe never ends when the main process dies
+    for end in parent_ends:     # forked with them: else the pipe never ends when the main process dies
+        end.close()
     tally = ReplayTally()
     try:
         with bag_writer(out_path, source.storage, compression) as writer:
@@ -179,10 +188,19 @@ def _child(conn, parent_end, out_path: Path, source: ReplayInput, variance: np.n
         result = ("error", exc if isinstance(exc, InputError) else
                   RuntimeError(f"bag writer process: {type(exc).__name__}: {exc}"))
     try:
-        conn.send(result)
+        answer.send(result)
     except OSError:
         pass
     conn.close()
+    answer.close()
+
+
+def _raise_pipe_buffer(conn) -> None:
+    """Ask for a :data:`PIPE_BYTES` kernel buffer on ``conn``'s pipe (kept as it is where refused)."""
+    try:
+        fcntl.fcntl(conn.fileno(), fcntl.F_SETPIPE_SZ, PIPE_BYTES)
+    except (AttributeError, OSError):       # not Linux, or above this system's pipe-max-size
+        pass
 
 
 class WriterProcess:
@@ -206,16 +224,19 @@ class WriterProcess:
     def __init__(self, out_path: Path, source: ReplayInput, variance: np.ndarray,
                  compression: str, encode_inputs: Callable) -> None:
         context = multiprocessing.get_context("fork")      # the modules are loaded already
-        self.conn, child_conn = context.Pipe()
+        child_blocks, self.conn = context.Pipe(duplex=False)
+        self.answers, child_answer = context.Pipe(duplex=False)
+        _raise_pipe_buffer(self.conn)
         self.process = context.Process(target=_child, name="gyro-sim-bag-writer", daemon=True,
-                                       args=(child_conn, self.conn, out_path, source, variance,
-                                             compression, encode_inputs))
+                                       args=(child_blocks, child_answer, (self.conn, self.answers), out_path,
+                                             source, variance, compression, encode_inputs))
         self.process.start()
-        child_conn.close()
+        child_blocks.close()
+        child_answer.close()
 
     def send(self, block: Block) -> None:
         """Hand ``block`` to the child; raise its error if it stopped."""
-        if self.conn.poll():
+        if self.answers.poll():
             self._raise_result()
         try:
             self.conn.send(block)
@@ -242,10 +263,10 @@ class WriterProcess:
 
     def _raise_result(self) -> ReplayTally | None:
         """Return the child's tally (done, aborted: None), or raise its error."""
-        if not self.conn.poll(_JOIN_TIMEOUT_S):
+        if not self.answers.poll(_JOIN_TIMEOUT_S):
             raise InputError("the bag writer process did not answer")
         try:
-            kind, value = self.conn.recv()
+            kind, value = self.answers.recv()
         except EOFError:
             raise InputError("the bag writer process ended without finishing the bag") from None
         if kind == "error":
@@ -255,6 +276,7 @@ class WriterProcess:
     def close(self) -> None:
         """Join the child (terminate, then kill it, if it does not end)."""
         self.conn.close()
+        self.answers.close()
         self.process.join(_JOIN_TIMEOUT_S)
         if self.process.is_alive():
             self.process.terminate()
