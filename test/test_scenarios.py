@@ -318,3 +318,17 @@ def test_sampled_values_match_golden():
     for key, values in current.items():
         scale = np.maximum(1.0, np.abs(stored[key]).max(axis=0))
         assert np.all(np.abs(values - stored[key]) <= 1e-12 * scale), key
+
+
+def test_state_blocks_without_attitude_keep_every_other_field():
+    """``iter_state_blocks(..., attitude=False)``: the rates and velocities unchanged, no orientation."""
+    from gyro_sim_ros.scenarios import get_scenario, iter_state_blocks
+    scenario = get_scenario("coning")
+    full = list(iter_state_blocks(scenario, 1000.0, 5.0))
+    bare = list(iter_state_blocks(scenario, 1000.0, 5.0, attitude=False))
+    assert len(full) == len(bare) > 1
+    for a, b in zip(full, bare, strict=True):
+        for name in ("t_s", "angular_velocity", "angular_acceleration", "linear_velocity", "linear_acceleration"):
+            assert np.array_equal(getattr(a, name), getattr(b, name)), name
+        assert np.isnan(b.orientation).all() and np.isnan(b.specific_force).all()
+        assert b.orientation.shape == a.orientation.shape and b.specific_force.shape == a.specific_force.shape

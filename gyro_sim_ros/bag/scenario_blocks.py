@@ -78,7 +78,8 @@ def input_blocks(name: str, rate_hz: float, duration_s: float | None, message_ty
     scenario = checked_scenario(name, rate_hz, duration_s, message_type, frame_id, topic,
                                 start_ns, scenario_seed)
     rate = Fraction(float(rate_hz))
-    states = iter_state_blocks(scenario, float(rate_hz), duration_s)
+    # a TwistStamped carries neither orientation nor specific force: no attitude integration
+    states = iter_state_blocks(scenario, float(rate_hz), duration_s, attitude=message_type != "twist_stamped")
     length_s = scenario.duration_s if duration_s is None else duration_s
 
     def blocks() -> Iterator[InputBlock]:

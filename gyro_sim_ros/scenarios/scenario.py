@@ -236,14 +236,18 @@ def iter_scenario(scenario: Scenario, rate_hz: float,
     return _states(scenario, rate, count)
 
 
-def iter_state_blocks(scenario: Scenario, rate_hz: float,
-                      duration_s: float | None = None) -> Iterator[StateBlock]:
+def iter_state_blocks(scenario: Scenario, rate_hz: float, duration_s: float | None = None,
+                      attitude: bool = True) -> Iterator[StateBlock]:
     """:func:`iter_scenario`'s states as arrays, up to 4096 consecutive ones per block.
 
     The same values (:meth:`StateBlock.states` gives the states of :func:`iter_scenario`).
+    ``attitude=False`` skips the orientation integration (a recurrence on floats, most of
+    the sampling's cost): ``orientation`` and ``specific_force`` (which needs it, for
+    gravity) are NaN, the other fields unchanged — for a consumer that uses neither (a
+    TwistStamped recording).
     """
     rate, count = _grid(scenario, rate_hz, duration_s)
-    return _state_blocks(scenario, rate, count)
+    return _state_blocks(scenario, rate, count, attitude)
 
 
 @dataclass(frozen=True)
@@ -279,7 +283,7 @@ def _states(scenario: Scenario, rate: float, count: int) -> Iterator[ScenarioSta
         yield from block.states()
 
 
-def _state_blocks(scenario: Scenario, rate: float, count: int) -> Iterator[StateBlock]:
+def _state_blocks(scenario: Scenario, rate: float, count: int, attitude: bool = True) -> Iterator[StateBlock]:
     g = STANDARD_GRAVITY_M_S2
     dt = 1.0 / rate
     q = scenario.initial_orientation
@@ -287,6 +291,10 @@ def _state_blocks(scenario: Scenario, rate: float, count: int) -> Iterator[State
         k = np.arange(start, min(start + _CHUNK, count), dtype=float)
         times = k / rate
         w, w_dot, v, v_dot = scenario._evaluate(times)
+        if not attitude:
+            unknown = np.full((len(k), 4), np.nan)
+            yield StateBlock(times, w, w_dot, v, v_dot, unknown, unknown[:, :3])
+            continue
         w_mid = scenario._rates((k + 0.5) / rate)[0].tolist()   # step k -> k + 1
         # the orientation at each grid point, then the next one (sequential, on floats)
         orientations = []
