@@ -13,6 +13,7 @@ import warnings
 
 import numpy as np
 import pytest
+from fleet_devices import BACKENDS, usable
 
 from gyro_sim_ros.errors import InputError
 from gyro_sim_ros.physics.motion import BaseMotion, MotionBlock
@@ -20,13 +21,6 @@ from gyro_sim_ros.sensor import GyroTriad, SensorConfig, calibrate
 from gyro_sim_ros.sensor.readings import LargeDeflectionWarning
 
 pytestmark = pytest.mark.slow
-BACKENDS = ["numba", "numpy"]
-
-
-def _backend(backend):
-    if backend == "numba":
-        pytest.importorskip("numba")
-    return backend
 
 
 def _changing(stamps, rate=0.4, specific=0.3):
@@ -89,7 +83,7 @@ def _assert_same(block_triad, loop_triad, stamps, motions, chunks=(None,)):
 
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_a_block_is_the_loop_of_update_rows_through_the_lock_in(backend):
-    block, loop = _pair(_backend(backend))
+    block, loop = _pair(usable(backend))
     n = 1500 if backend == "numba" else 400
     stamps = np.arange(1, n + 1) * 1e-3
     floats = _assert_same(block, loop, stamps, _changing(stamps), chunks=(7, 300, None))
@@ -99,7 +93,7 @@ def test_a_block_is_the_loop_of_update_rows_through_the_lock_in(backend):
 
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_a_block_with_saturation_and_large_deflection_events(backend):
-    block, loop = _pair(_backend(backend))
+    block, loop = _pair(usable(backend))
     stamps = np.arange(1, 301) * 1e-3
     limit = SensorConfig().electronics.range_rad_s
     motions = _changing(stamps[:150]) + _changing(stamps[150:], rate=3.0 * limit, specific=2e5)
@@ -115,14 +109,14 @@ def test_a_block_with_saturation_and_large_deflection_events(backend):
 def test_a_block_at_a_near_resonant_q(backend):
     nominal = SensorConfig()
     device = dataclasses.replace(nominal.device, quality_factor_drive=1200.0, quality_factor_sense=1200.0)
-    block, loop = _pair(_backend(backend), dataclasses.replace(nominal, device=device))
+    block, loop = _pair(usable(backend), dataclasses.replace(nominal, device=device))
     stamps = np.arange(1, 401) * 1e-3
     _assert_same(block, loop, stamps, _changing(stamps))
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_a_block_of_irregular_stamps(backend):
-    block, loop = _pair(_backend(backend))
+    block, loop = _pair(usable(backend))
     rng = np.random.default_rng(3)
     gaps = 1e-3 + rng.uniform(-3e-4, 3e-4, 300)
     gaps[[20, 90, 200]] = [3.7e-3, 11.2e-3, 2.5e-3]           # several sub-steps per input
@@ -132,7 +126,7 @@ def test_a_block_of_irregular_stamps(backend):
 
 
 def test_a_block_with_numpy_engine_steps():
-    block, loop = _pair(_backend("numba"))
+    block, loop = _pair(usable("numba"))
     for triad in (block, loop):
         triad.set_electrostatic_springs(0.01, 0.02)          # the engine's eigen path: numpy, every sub-step
     stamps = np.arange(1, 61) * 1e-3
@@ -141,7 +135,7 @@ def test_a_block_with_numpy_engine_steps():
 
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_a_bad_stamp_in_a_block_raises_after_the_inputs_before_it(backend):
-    block, loop = _pair(_backend(backend))
+    block, loop = _pair(usable(backend))
     stamps = np.arange(1, 21) * 1e-3
     motions = _changing(stamps)
     bad = stamps.copy()
@@ -183,7 +177,7 @@ def test_update_block_refuses_bad_arguments():
 
 def test_a_calm_block_needs_no_python_per_substep():
     """From power-on through the lock-in (drive_not_ready counts, summed in the kernel) no sub-step is handed back."""
-    block, loop = _pair(_backend("numba"))
+    block, loop = _pair(usable("numba"))
     path = block.chain.path
     path.setup()
     handed_back = []
@@ -199,7 +193,7 @@ def test_outputs_grown_in_mid_block_change_nothing(monkeypatch, fleet):
     """The kernels stop when the reading outputs are full; grown, the block goes on (same readings)."""
     from gyro_sim_ros.sensor import _block_kernel, _fleet_block
     from gyro_sim_ros.sensor.fleet import GyroFleet
-    _backend("numba")
+    usable("numba")
     small = lambda span_s, odr_period_s, max_instants: max_instants + 1     # noqa: E731 (full after 1 sub-step)
     monkeypatch.setattr(_block_kernel, "output_rows", small)
     monkeypatch.setattr(_fleet_block, "output_rows", small)
@@ -219,7 +213,7 @@ def test_outputs_grown_in_mid_block_change_nothing(monkeypatch, fleet):
 def test_blocks_mixed_with_update_rows_and_copied_triads(backend):
     """update_rows between blocks, and a deepcopy taken after a block, continue as the plain loop."""
     import copy
-    block, loop = _pair(_backend(backend))
+    block, loop = _pair(usable(backend))
     stamps = np.arange(1, 201) * 1e-3
     motions = _changing(stamps)
     got = [block.update_block(stamps[:60], MotionBlock.from_motions(motions[:60]))[1]]

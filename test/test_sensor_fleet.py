@@ -8,16 +8,14 @@ engine (a tip spring) is finished through the single path's own rest of a sub-st
 
 import numpy as np
 import pytest
+from fleet_devices import BACKENDS, sampled_devices, usable
 
 from gyro_sim_ros.errors import InputError
 from gyro_sim_ros.physics.motion import BaseMotion
-from gyro_sim_ros.population.sampling import sample_device
-from gyro_sim_ros.population.tolerances import load_tolerances
-from gyro_sim_ros.sensor import GyroTriad, SensorConfig, calibrate
+from gyro_sim_ros.sensor import GyroTriad
 from gyro_sim_ros.sensor.fleet import GyroFleet, nominal_calibration
 
 pytestmark = pytest.mark.slow
-BACKENDS = ["numba", "numpy"]
 N_STEPS = 40
 
 
@@ -42,24 +40,10 @@ def _run(stepper, n_steps=N_STEPS):
     return stamps, np.concatenate(floats, axis=axis), np.concatenate(flags, axis=axis)
 
 
-def _devices(n):
-    nominal = SensorConfig()
-    tolerances = load_tolerances("surface_micromachined", nominal)
-    calibration = calibrate(nominal)
-    configs = [nominal] + [sample_device(tolerances, nominal, 1, i)[0] for i in range(1, n)]
-    return configs, [calibration] + [nominal_calibration(calibration, c) for c in configs[1:]]
-
-
-def _backend(backend):
-    if backend == "numba":
-        pytest.importorskip("numba")
-    return backend
-
-
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_the_nominal_device_in_a_fleet_is_the_single_triad_bit_for_bit(backend):
-    configs, calibrations = _devices(3)
-    fleet = GyroFleet.build(configs, [5, 6, 7], 1.0, calibrations, backend=_backend(backend))
+    configs, calibrations = sampled_devices(3)
+    fleet = GyroFleet.build(configs, [5, 6, 7], 1.0, calibrations, backend=usable(backend))
     stamps, floats, flags = _run(fleet)
     single = GyroTriad(configs[0], seed=5, start_time_s=1.0, calibration=calibrations[0], backend=backend)
     s_stamps, s_floats, s_flags = _run(single)
@@ -72,14 +56,14 @@ def test_the_nominal_device_in_a_fleet_is_the_single_triad_bit_for_bit(backend):
 
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_batched_devices_equal_their_triads_stepped_one_by_one(backend):
-    configs, calibrations = _devices(4)
+    configs, calibrations = sampled_devices(4)
     # the sampled devices really are other devices: frequencies, Q and misalignment differ
     for config in configs[1:]:
         assert config.device.beam.i22_m4 != configs[0].device.beam.i22_m4
         assert config.device.quality_factor_sense != configs[0].device.quality_factor_sense
         assert not np.array_equal(config.mounting.rotations(), configs[0].mounting.rotations())
     seeds = [11, 12, 13, 14]
-    fleet = GyroFleet.build(configs, seeds, 1.0, calibrations, backend=_backend(backend))
+    fleet = GyroFleet.build(configs, seeds, 1.0, calibrations, backend=usable(backend))
     _, floats, flags = _run(fleet)
     for d in (1, 2, 3):
         alone = GyroTriad(configs[d], seed=seeds[d], start_time_s=1.0, calibration=calibrations[d], backend=backend)
@@ -93,8 +77,8 @@ def test_batched_devices_equal_their_triads_stepped_one_by_one(backend):
 
 
 def test_a_device_needing_the_numpy_engine_is_finished_by_the_single_path():
-    configs, calibrations = _devices(2)
-    fleet = GyroFleet.build(configs, [1, 2], 1.0, calibrations, backend=_backend("numba"))
+    configs, calibrations = sampled_devices(2)
+    fleet = GyroFleet.build(configs, [1, 2], 1.0, calibrations, backend=usable("numba"))
     alone = GyroTriad(configs[1], seed=2, start_time_s=1.0, calibration=calibrations[1], backend="numba")
     for triad in (fleet.triads[1], alone):
         triad.set_electrostatic_springs(0.01, 0.02)          # the engine's eigen path: numpy
@@ -105,7 +89,7 @@ def test_a_device_needing_the_numpy_engine_is_finished_by_the_single_path():
 
 
 def test_a_fleet_refuses_bad_input():
-    configs, calibrations = _devices(1)
+    configs, calibrations = sampled_devices(1)
     with pytest.raises(InputError, match="at least one device"):
         GyroFleet([])
     early = GyroTriad(configs[0], seed=0, start_time_s=0.0, calibration=calibrations[0])
@@ -125,8 +109,8 @@ def test_a_fleet_refuses_bad_input():
 
 
 def test_the_fleet_counts_the_substeps_its_batched_call_did_not_finish():
-    configs, calibrations = _devices(2)
-    fleet = GyroFleet.build([configs[0], configs[0]], [1, 2], 1.0, [calibrations[0]] * 2, backend=_backend("numba"))
+    configs, calibrations = sampled_devices(2)
+    fleet = GyroFleet.build([configs[0], configs[0]], [1, 2], 1.0, [calibrations[0]] * 2, backend=usable("numba"))
     fleet.triads[1].set_electrostatic_springs(0.01, 0.02)      # every engine step of device 1 in numpy
     _run(fleet, 10)
     assert fleet.unbatched_substeps.tolist() == [0, 10]
@@ -141,7 +125,7 @@ def test_a_near_resonant_device_stays_in_the_batched_kernel(monkeypatch):
     import dataclasses
 
     from gyro_sim_ros.physics import propagation
-    configs, calibrations = _devices(1)
+    configs, calibrations = sampled_devices(1)
     device = dataclasses.replace(configs[0].device, quality_factor_drive=1200.0, quality_factor_sense=1200.0)
     config = dataclasses.replace(configs[0], device=device)
     calibration = nominal_calibration(calibrations[0], config)
@@ -151,6 +135,6 @@ def test_a_near_resonant_device_stays_in_the_batched_kernel(monkeypatch):
     triad = GyroTriad(config, seed=1, start_time_s=1.0, calibration=calibration, backend="numpy")
     _run(triad, 60)
     assert len(exprel) >= 30                          # the numpy engine: near-resonant steps
-    fleet = GyroFleet.build([config], [1], 1.0, [calibration], backend=_backend("numba"))
+    fleet = GyroFleet.build([config], [1], 1.0, [calibration], backend=usable("numba"))
     _run(fleet, 60)
     assert fleet.unbatched_substeps.tolist() == [0]

@@ -7,30 +7,14 @@ back in mid-block) and a block with saturation events stay the loop's bit for bi
 
 import numpy as np
 import pytest
+from fleet_devices import BACKENDS, sampled_devices, usable
 
 from gyro_sim_ros.errors import InputError
 from gyro_sim_ros.physics.motion import BaseMotion, MotionBlock
-from gyro_sim_ros.population.sampling import sample_device
-from gyro_sim_ros.population.tolerances import load_tolerances
-from gyro_sim_ros.sensor import GyroTriad, SensorConfig, calibrate
-from gyro_sim_ros.sensor.fleet import GyroFleet, nominal_calibration
+from gyro_sim_ros.sensor import GyroTriad, SensorConfig
+from gyro_sim_ros.sensor.fleet import GyroFleet
 
 pytestmark = pytest.mark.slow
-BACKENDS = ["numba", "numpy"]
-
-
-def _backend(backend):
-    if backend == "numba":
-        pytest.importorskip("numba")
-    return backend
-
-
-def _devices(n):
-    nominal = SensorConfig()
-    tolerances = load_tolerances("surface_micromachined", nominal)
-    calibration = calibrate(nominal)
-    configs = [nominal] + [sample_device(tolerances, nominal, 1, i)[0] for i in range(1, n)]
-    return configs, [calibration] + [nominal_calibration(calibration, c) for c in configs[1:]]
 
 
 def _inputs(n, t0=1.0, rate=0.4, jitter=False):
@@ -49,9 +33,9 @@ def _inputs(n, t0=1.0, rate=0.4, jitter=False):
 
 
 def _fleets(backend, n_devices, springs=()):
-    configs, calibrations = _devices(n_devices)
+    configs, calibrations = sampled_devices(n_devices)
     seeds = list(range(20, 20 + n_devices))
-    fleets = [GyroFleet.build(configs, seeds, 1.0, calibrations, backend=_backend(backend)) for _ in range(2)]
+    fleets = [GyroFleet.build(configs, seeds, 1.0, calibrations, backend=usable(backend)) for _ in range(2)]
     for fleet in fleets:
         for d in springs:
             fleet.triads[d].set_electrostatic_springs(0.01, 0.02)
