@@ -21,7 +21,6 @@ read at the start and written back before returning.
 from __future__ import annotations
 
 import math
-import os
 
 import numba
 
@@ -56,7 +55,7 @@ from gyro_sim_ros.sensor._kernel_layout import (
     TB_TIME,
     TI_INCR,
 )
-from gyro_sim_ros.sensor.kernels import triad_substep
+from gyro_sim_ros.sensor.kernels import TRIAD_SUBSTEP_SOURCES, triad_substep
 
 
 @numba.njit(cache=True)
@@ -242,11 +241,4 @@ def fleet_block(devices, no_tips, no_carrier, stamps, velocity, acceleration, an
 
 
 # numba's cache does not follow the code and constants compiled in from other files
-_HERE = os.path.dirname(__file__)
-refresh_stale_caches(__name__.rsplit(".", 1)[-1], cached_dispatchers(globals()),
-                     [os.path.join(_HERE, "kernels.py"),
-                      os.path.join(_HERE, "..", "physics", "kernels.py"),
-                      os.path.join(_HERE, "..", "physics", "closed_form.py"),
-                      os.path.join(_HERE, "..", "physics", "_exprel_kernel.py"),
-                      os.path.join(_HERE, "..", "physics", "_modal_kernel.py"),
-                      os.path.join(_HERE, "_kernel_layout.py")])
+refresh_stale_caches(__name__.rsplit(".", 1)[-1], cached_dispatchers(globals()), TRIAD_SUBSTEP_SOURCES)

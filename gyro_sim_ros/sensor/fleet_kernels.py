@@ -14,12 +14,10 @@ package; numba's cache is flushed when a file compiled in changed (see ``kernels
 
 from __future__ import annotations
 
-import os
-
 import numba
 
 from gyro_sim_ros.physics.backend import cached_dispatchers, refresh_stale_caches
-from gyro_sim_ros.sensor.kernels import triad_substep
+from gyro_sim_ros.sensor.kernels import TRIAD_SUBSTEP_SOURCES, triad_substep
 
 
 @numba.njit(cache=True)
@@ -45,11 +43,4 @@ def fleet_substep(devices, end_s, start_s, raw_index, odr_index, no_tips, no_car
 
 
 # numba's cache does not follow the code and constants compiled in from other files
-_HERE = os.path.dirname(__file__)
-refresh_stale_caches(__name__.rsplit(".", 1)[-1], cached_dispatchers(globals()),
-                     [os.path.join(_HERE, "kernels.py"),
-                      os.path.join(_HERE, "..", "physics", "kernels.py"),
-                      os.path.join(_HERE, "..", "physics", "closed_form.py"),
-                      os.path.join(_HERE, "..", "physics", "_exprel_kernel.py"),
-                      os.path.join(_HERE, "..", "physics", "_modal_kernel.py"),
-                      os.path.join(_HERE, "_kernel_layout.py")])
+refresh_stale_caches(__name__.rsplit(".", 1)[-1], cached_dispatchers(globals()), TRIAD_SUBSTEP_SOURCES)

@@ -869,9 +869,13 @@ def triad_substep(arena_f, arena_c, arena_i, flags, spring, inputs, end_s, start
 
 # numba's cache does not follow the code and constants compiled in from other files
 _HERE = os.path.dirname(__file__)
-refresh_stale_caches(__name__.rsplit(".", 1)[-1], cached_dispatchers(globals()),
-                     [os.path.join(_HERE, "..", "physics", "kernels.py"),
-                      os.path.join(_HERE, "..", "physics", "closed_form.py"),
-                      os.path.join(_HERE, "..", "physics", "_exprel_kernel.py"),
-                      os.path.join(_HERE, "..", "physics", "_modal_kernel.py"),
-                      os.path.join(_HERE, "_kernel_layout.py")])
+#: The other files whose code or constants ``triad_substep`` compiles in; a kernel module that
+#: calls it depends on these and on this file (:data:`TRIAD_SUBSTEP_SOURCES`).
+SUBSTEP_DEPENDENCIES = [os.path.join(_HERE, "..", "physics", "kernels.py"),
+                        os.path.join(_HERE, "..", "physics", "closed_form.py"),
+                        os.path.join(_HERE, "..", "physics", "_exprel_kernel.py"),
+                        os.path.join(_HERE, "..", "physics", "_modal_kernel.py"),
+                        os.path.join(_HERE, "_kernel_layout.py")]
+#: Every file compiled into ``triad_substep``: the stale-cache dependencies of its callers' modules.
+TRIAD_SUBSTEP_SOURCES = [os.path.join(_HERE, "kernels.py"), *SUBSTEP_DEPENDENCIES]
+refresh_stale_caches(__name__.rsplit(".", 1)[-1], cached_dispatchers(globals()), SUBSTEP_DEPENDENCIES)
