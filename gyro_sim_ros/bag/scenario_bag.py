@@ -134,8 +134,7 @@ def _block(inputs: InputBlock, scenario_input: ScenarioInput, pipeline,
     :meth:`InputPipeline.push_block`, whose samples that are not the plain case go through
     the replay's own per-input push.
     """
-    for ns in inputs.log_ns:
-        tally.count_input(ns)
+    tally.count_inputs(inputs.log_ns)
     samples = sample_block(scenario_input.message_type, scenario_input.frame_id, inputs)
     readings = pipeline.push_block(samples, lambda raw, ns: push_input(pipeline, raw, ns, tally))
     return Block(inputs, readings.ends, readings.stamps_ns, readings.floats, readings.flags)

@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from gyro_sim_ros.bag.topics import IMU_TOPIC, NS_PER_S
 
 CONVERSION_ERROR = "conversion_error"
@@ -142,6 +144,14 @@ class ReplayTally:
             self.input_first_ns = log_ns
         self.input_last_ns = log_ns
 
+    def count_inputs(self, log_ns: list) -> None:
+        """Count input messages logged at ``log_ns`` (in order): :meth:`count_input` of each."""
+        if log_ns:
+            self.inputs += len(log_ns)
+            if self.input_first_ns is None:
+                self.input_first_ns = log_ns[0]
+            self.input_last_ns = log_ns[-1]
+
     def reject(self, reason: str) -> None:
         """Count an input dropped for ``reason`` before the estimator saw it."""
         self.rejected[reason] = self.rejected.get(reason, 0) + 1
@@ -161,6 +171,34 @@ class ReplayTally:
         for i in range(3):
             d = rate[i] - true_rate[i]
             self.squared_error[i] += d * d
+
+    def count_block(self, floats: np.ndarray, flags: np.ndarray, stamps_ns: np.ndarray) -> tuple:
+        """Count a block of readings (R, 6, 3), (R, 3, 3), (R,) as the replay counts them one by one.
+
+        What the replay's per-reading loop does with :meth:`count_reading`, its finiteness and
+        stamp checks and :meth:`count_published`, as array operations (the squared error summed
+        in the same order); returns (written, locked) per reading: written = finite and not
+        stamped before the epoch, locked = drive ready on every axis.
+        """
+        self.readings += len(stamps_ns)
+        self.saturated += int(np.count_nonzero(flags[:, 1].any(axis=1)))
+        self.large_deflection += int(np.count_nonzero(flags[:, 2].any(axis=1)))
+        finite = np.isfinite(floats).all(axis=(1, 2))
+        self.non_finite += int(len(stamps_ns) - np.count_nonzero(finite))
+        written = finite & (stamps_ns >= 0)
+        locked = flags[:, 0].all(axis=1)
+        self.unlocked += int(np.count_nonzero(written & ~locked))
+        published = np.flatnonzero(written & locked)
+        if len(published):
+            self.outputs += len(published)
+            if self.first_stamp_ns is None:
+                self.first_stamp_ns = int(stamps_ns[published[0]])
+            self.last_stamp_ns = int(stamps_ns[published[-1]])
+            error = floats[published, 0] - floats[published, 3]             # (P, 3)
+            for i in range(3):          # add.accumulate sums left to right, as += per reading
+                terms = np.concatenate(([self.squared_error[i]], error[:, i] * error[:, i]))
+                self.squared_error[i] = float(np.add.accumulate(terms)[-1])
+        return written, locked
 
     def take_readings(self, other: ReplayTally) -> None:
         """Take the reading counts of ``other``, keeping this tally's input counts.

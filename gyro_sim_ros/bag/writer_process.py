@@ -101,7 +101,7 @@ def write_block(sink: ReplayOutput, tally: ReplayTally, motion_conn, truth_conn,
     operations; ``test_bag_blocks.py`` compares the two.
     """
     log_times, motion, truth = encode_inputs(block.inputs)
-    written, locked = _tally_block(tally, block)
+    written, locked = tally.count_block(block.floats, block.flags, block.stamps_ns)
     chosen = np.flatnonzero(written)
     sec, nanosec = np.divmod(block.stamps_ns[chosen], NS_PER_S)
     rows = block.floats[chosen]
@@ -128,30 +128,6 @@ def write_block(sink: ReplayOutput, tally: ReplayTally, motion_conn, truth_conn,
         pending.append((truth_copy, log_ns, truth_cdr))
         start = end
     sink.writer.flush()
-
-
-def _tally_block(tally: ReplayTally, block: Block) -> tuple[np.ndarray, np.ndarray]:
-    """Count the block's readings into ``tally``; return (written, locked) per reading (R,)."""
-    floats, flags, stamps = block.floats, block.flags, block.stamps_ns
-    tally.readings += len(stamps)
-    tally.saturated += int(np.count_nonzero(flags[:, 1].any(axis=1)))
-    tally.large_deflection += int(np.count_nonzero(flags[:, 2].any(axis=1)))
-    finite = np.isfinite(floats).all(axis=(1, 2))
-    tally.non_finite += int(len(stamps) - np.count_nonzero(finite))
-    written = finite & (stamps >= 0)
-    locked = flags[:, 0].all(axis=1)
-    tally.unlocked += int(np.count_nonzero(written & ~locked))
-    published = np.flatnonzero(written & locked)
-    if len(published):
-        tally.outputs += len(published)
-        if tally.first_stamp_ns is None:
-            tally.first_stamp_ns = int(stamps[published[0]])
-        tally.last_stamp_ns = int(stamps[published[-1]])
-        error = floats[published, 0] - floats[published, 3]             # (P, 3)
-        for i in range(3):          # add.accumulate sums left to right, as += per reading
-            terms = np.concatenate(([tally.squared_error[i]], error[:, i] * error[:, i]))
-            tally.squared_error[i] = float(np.add.accumulate(terms)[-1])
-    return written, locked
 
 
 class _AbortError(Exception):
