@@ -18,10 +18,6 @@ from gyro_sim_ros.sensor._kernel_layout import (
     BLOCK_DONE,
     BLOCK_FULL,
     BLOCK_SPLIT,
-    C_ADC_CLIPS,
-    C_LARGE,
-    C_NOT_READY,
-    C_SATURATIONS,
     K_INPUT,
     K_MAX_INSTANTS,
     K_N_SUB,
@@ -44,6 +40,7 @@ from gyro_sim_ros.sensor._kernel_layout import (
     TB_ORIGIN,
     TB_TIME,
 )
+from gyro_sim_ros.sensor._triad_kernel import add_counters
 
 BLOCK_KERNELS_MODULE = "gyro_sim_ros.sensor.block_kernels"
 FIELDS = ("velocity", "acceleration", "angular_velocity", "angular_acceleration", "gravity")
@@ -101,14 +98,6 @@ def substeps_bound(stamps: np.ndarray, time_s: float, period_s: float) -> int:
     """Return an upper bound of the sub-steps of any input (the kernel asks for more if short)."""
     latest = np.maximum.accumulate(np.concatenate([[time_s], stamps]))
     return int(np.ceil(np.max(np.diff(latest)) / period_s)) + 2 if stamps.size else 1
-
-
-def add_counters(counters: dict, counts: list) -> None:
-    """Add the block kernels' summed counts (C_* entries) to a triad's counters (``TriadKernel._events``)."""
-    counters["saturations"] += counts[C_SATURATIONS]
-    counters["adc_clips"] += counts[C_ADC_CLIPS]
-    counters["large_deflections"] += counts[C_LARGE]
-    counters["drive_not_ready"] += counts[C_NOT_READY]
 
 
 def output_rows(span_s: float, odr_period_s: float, max_instants: int) -> int:

@@ -17,7 +17,6 @@ from gyro_sim_ros.sensor._block_kernel import (
     BLOCK_KERNELS_MODULE,
     NO_CARRIER,
     NO_TIPS,
-    add_counters,
     block_ready,
     grown,
     held_fields,
@@ -50,6 +49,7 @@ from gyro_sim_ros.sensor._kernel_layout import (
     TB_ORIGIN,
     TB_TIME,
 )
+from gyro_sim_ros.sensor._triad_kernel import add_counters
 
 
 class FleetBlock:

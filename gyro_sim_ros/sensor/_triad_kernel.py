@@ -50,6 +50,14 @@ from gyro_sim_ros.sensor.readings import GyroReading, LargeDeflectionWarning, la
 _POOL = 64            # readings per block of output arrays
 
 
+def add_counters(counters: dict, counts: list) -> None:
+    """Add a sub-step's (or a block's summed) counts, ``counts`` by their C_* index, to a triad's ``counters``."""
+    counters["saturations"] += counts[C_SATURATIONS]
+    counters["adc_clips"] += counts[C_ADC_CLIPS]
+    counters["large_deflections"] += counts[C_LARGE]
+    counters["drive_not_ready"] += counts[C_NOT_READY]
+
+
 class TriadKernel:
     """The numba stepping of ``triad``, a ``GyroTriad`` (module docstring; not annotated: no import cycle).
 
@@ -232,13 +240,8 @@ class TriadKernel:
         Counts (saturation, ADC clips, large deflections, drive not ready) and large-deflection
         warnings (reported at the caller of update).
         """
-        counters = self.triad.counters
         if result & S_COUNTS:
-            counts = incr.tolist()
-            counters["saturations"] += counts[C_SATURATIONS]
-            counters["adc_clips"] += counts[C_ADC_CLIPS]
-            counters["large_deflections"] += counts[C_LARGE]
-            counters["drive_not_ready"] += counts[C_NOT_READY]
+            add_counters(self.triad.counters, incr.tolist())
         if result & S_WARN:
             limit = self.triad.config.electronics.small_deflection_limit
             for row in extra:
