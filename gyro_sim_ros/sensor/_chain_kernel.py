@@ -23,6 +23,7 @@ from gyro_sim_ros.sensor._kernel_layout import (
     L_BITGEN,
     L_BLOCK_INDEX,
     L_RUN,
+    N_BITGEN,
     N_LAYOUT,
     N_PARAMS,
     P_AGC_KI,
@@ -86,19 +87,43 @@ def arena(parts: dict, dtype) -> tuple[np.ndarray, dict, dict]:
     return flat, views, starts
 
 
-def bit_generator_pointers(rng: np.random.Generator | None) -> np.ndarray:
-    """Return the addresses [next_uint64, next_double, state] of a Generator's bit generator.
+def pcg64_words_address(bit_generator) -> int:
+    """Return the address of numpy's PCG64 state words (state, increment: 2 x 2 uint64), or 0.
 
-    uint64 (3,), from the ctypes interface numpy exposes (entries G_* of ``_kernel_layout``):
-    through them the kernels draw what ``rng.standard_normal`` would. Zeros (the kernels then
-    take numpy's draws) for anything but a plain Generator.
+    0 for anything but a ``np.random.PCG64`` (PCG64DXSM, MT19937, a subclass, ...) and when the
+    words at that address are not the state the bit generator reports (its ``pcg64_random_t``
+    as numpy's native ``__uint128_t``, low word first: x86-64 with gcc or clang; a build with
+    numpy's emulated 128-bit arithmetic stores the high word first). The kernels then step it
+    in registers (``_normal_kernel.py``).
+    """
+    if type(bit_generator) is not np.random.PCG64:
+        return 0
+    # numpy's pcg64_state: {pcg64_random_t *pcg_state; int has_uint32; uint32_t uinteger}
+    address = ctypes.c_void_p.from_address(bit_generator.ctypes.state_address).value or 0
+    if not address:
+        return 0
+    words = tuple((ctypes.c_uint64 * 4).from_address(address))
+    state = bit_generator.state["state"]
+    expected = tuple(int(value) >> shift & 0xffffffffffffffff
+                     for value in (state["state"], state["inc"]) for shift in (0, 64))
+    return address if words == expected else 0
+
+
+def bit_generator_pointers(rng: np.random.Generator | None) -> np.ndarray:
+    """Return the addresses [next_uint64, next_double, state, PCG64 words] of a Generator's bit generator.
+
+    uint64 (N_BITGEN,), from the ctypes interface numpy exposes (entries G_* of
+    ``_kernel_layout``): through them the kernels draw what ``rng.standard_normal`` would. The
+    last is :func:`pcg64_words_address` (0: the kernels call the first two). Zeros (the kernels
+    then take numpy's draws) for anything but a plain Generator.
     """
     if type(rng) is not np.random.Generator:
-        return np.zeros(3, dtype=np.uint64)
-    interface = rng.bit_generator.ctypes
+        return np.zeros(N_BITGEN, dtype=np.uint64)
+    bit_generator = rng.bit_generator
+    interface = bit_generator.ctypes
     return np.array([ctypes.cast(interface.next_uint64, ctypes.c_void_p).value,
                      ctypes.cast(interface.next_double, ctypes.c_void_p).value,
-                     interface.state_address], dtype=np.uint64)
+                     interface.state_address, pcg64_words_address(bit_generator)], dtype=np.uint64)
 
 
 class ChainKernel:

@@ -35,8 +35,11 @@ N_PARAMS = 30
  L_BLOCK_INDEX, L_RUN, L_BITGEN) = range(23)
 N_LAYOUT = 23
 
-# entries of a bit generator's pointers (``bit_generator_pointers``), int64 (3,)
-G_NEXT_UINT64, G_NEXT_DOUBLE, G_STATE = range(3)
+# entries of a bit generator's pointers (``bit_generator_pointers``), int64 (N_BITGEN,): its C
+# next_uint64, next_double and state addresses, and the address of numpy's PCG64 state words
+# (0 for any other bit generator: the kernels then call the first two, ``_normal_kernel.py``)
+G_NEXT_UINT64, G_NEXT_DOUBLE, G_STATE, G_PCG64 = range(4)
+N_BITGEN = 4
 
 # --------------------------------------------------------------------------- per-instant chain outputs
 # rows of rows_f (R, 3, B) float and rows_b (R, 2, B) bool
@@ -51,9 +54,9 @@ N_TRIAD_PARAMS = 10
 BIAS_TURN_ON, BIAS_GM, BIAS_WALK = range(3)
 # the triad's arenas: TF float64 = R_k^T (B, 3, 3), lever arms (0 or B, 3), the T_* parameters,
 # the bias state (3, B); TI int64 = [lever rows] + counts (N_COUNTS,) + the bias Generator's
-# pointers (3,); TB bool = the large-deflection state (B,)
+# pointers (N_BITGEN,); TB bool = the large-deflection state (B,)
 TI_LEVER, TI_INCR, TI_BITGEN = 0, 1, 5
-TI_SIZE = TI_BITGEN + 3
+TI_SIZE = TI_BITGEN + N_BITGEN
 # rows of a triad reading block: fout (R, N_FIELDS, 3) (the GyroReading float fields in order),
 # bout (R, N_FLAGS, 3) bool (its flags), extra (R, N_EXTRA): stamp, max |u| / L of each beam, warning flag
 O_RATE, O_IN_PHASE, O_QUADRATURE, O_TRUE_RATE, O_DRIVE_AMP, O_SENSE_AMP = range(6)

@@ -13,10 +13,10 @@ terms, clipping, flags, counters). State lives in arrays updated in place, outpu
 to arrays the caller made: no array is boxed on the way back.
 
 The random draws are the numpy path's: the kernels draw them from the same Generator's
-bit generator (its own next_uint64 / next_double through the C pointers numpy exposes,
-:func:`_standard_normal` being numpy's ziggurat line by line: the same numbers in the same
-order, and the Generator's state moves on as if numpy had drawn them; not thread-safe
-against other users of that Generator, as the chain owns it). The arithmetic is the same,
+bit generator (``_normal_kernel.standard_normal_into``: numpy's ziggurat line by line on
+numpy's PCG64 stepped in registers, or on any other bit generator's own C functions; the
+same numbers in the same order, and the Generator's state moves on as if numpy had drawn
+them; not thread-safe against other users of that Generator, as the chain owns it). The arithmetic is the same,
 element by element, as the numpy path, so results differ from it by rounding only (the
 low-pass is the direct-form-II-transposed recursion of ``scipy.signal.sosfilt``). Where
 numpy's compiled loops fuse a multiply-add (its SIMD complex product; OpenBLAS's 3 x 3
@@ -46,7 +46,6 @@ import numpy as np
 from llvmlite import ir
 from numba.core import types
 from numba.extending import intrinsic
-from numba.np.random._constants import fi_double, ki_double, wi_double, ziggurat_nor_inv_r, ziggurat_nor_r  # numpy's
 
 from gyro_sim_ros.physics.backend import cached_dispatchers, refresh_stale_caches
 from gyro_sim_ros.physics.kernels import BANK_OK, OP_CACHED, bank_advance
@@ -72,9 +71,7 @@ from gyro_sim_ros.sensor._kernel_layout import (
     D_THETA,
     F_PENDING_CLIP,
     F_READY,
-    G_NEXT_DOUBLE,
     G_NEXT_UINT64,
-    G_STATE,
     L_BITGEN,
     L_BLOCK_INDEX,
     L_BLOCKS,
@@ -98,6 +95,7 @@ from gyro_sim_ros.sensor._kernel_layout import (
     L_Z_STATE,
     L_ZI_DRIVE,
     L_ZI_SENSE,
+    N_BITGEN,
     N_COUNTS,
     N_PARAMS,
     N_TRIAD_PARAMS,
@@ -169,65 +167,7 @@ from gyro_sim_ros.sensor._kernel_layout import (
     Z_REF,
     Z_SENSE,
 )
-
-
-def _bit_generator_call(result):
-    """Make an intrinsic calling ``result (*)(void *)`` at a runtime address (a bit generator's next_*)."""
-    @intrinsic
-    def call(typingctx, function, state):
-        sig = result(types.int64, types.int64)
-
-        def codegen(context, builder, signature, args):
-            pointer = ir.IntType(8).as_pointer()
-            returns = ir.IntType(64) if result is types.uint64 else ir.DoubleType()
-            fn = builder.inttoptr(args[0], ir.FunctionType(returns, [pointer]).as_pointer())
-            return builder.call(fn, [builder.inttoptr(args[1], pointer)])
-
-        return sig, codegen
-    return call
-
-
-_next_uint64 = _bit_generator_call(types.uint64)
-_next_double = _bit_generator_call(types.float64)
-
-
-@numba.njit(cache=True)
-def _standard_normal(bitgen):
-    """Draw numpy's ``random_standard_normal`` from the bit generator whose pointers are ``bitgen``.
-
-    distributions.c's ziggurat, line by line: the value ``Generator.standard_normal`` would draw.
-    """
-    next64 = bitgen[G_NEXT_UINT64]
-    nextd = bitgen[G_NEXT_DOUBLE]
-    state = bitgen[G_STATE]
-    while True:
-        r = _next_uint64(next64, state)
-        idx = r & np.uint64(0xff)
-        r = r >> np.uint64(8)
-        sign = r & np.uint64(1)
-        rabs = (r >> np.uint64(1)) & np.uint64(0x000fffffffffffff)
-        x = rabs * wi_double[idx]
-        if sign & np.uint64(1):
-            x = -x
-        if rabs < ki_double[idx]:
-            return x                         # 99.3 % of the time
-        if idx == 0:
-            while True:
-                xx = -ziggurat_nor_inv_r * np.log1p(-_next_double(nextd, state))
-                yy = -np.log1p(-_next_double(nextd, state))
-                if yy + yy > xx * xx:
-                    if (rabs >> np.uint64(8)) & np.uint64(1):
-                        return -(ziggurat_nor_r + xx)
-                    return ziggurat_nor_r + xx
-        elif (fi_double[idx - 1] - fi_double[idx]) * _next_double(nextd, state) + fi_double[idx] < np.exp(-0.5 * x * x):
-            return x
-
-
-@numba.njit(cache=True)
-def standard_normal_into(bitgen, out):
-    """out[:] = ``Generator.standard_normal(out.size)`` of the bit generator ``bitgen`` (pointers)."""
-    for i in range(out.shape[0]):
-        out[i] = _standard_normal(bitgen)
+from gyro_sim_ros.sensor._normal_kernel import standard_normal_into
 
 
 @intrinsic
@@ -582,7 +522,7 @@ def _chain_arrays(arena_f, arena_c, arena_i):
     at = arena_i[L_RUN]
     run = arena_i[at:at + count]
     at = arena_i[L_BITGEN]
-    bitgen = arena_i[at:at + 3]
+    bitgen = arena_i[at:at + N_BITGEN]
     return (params, matrix, scales, blocks, tip_output, sos_sense, sos_drive, packed, key, info, states, drive, run,
             z_state, zi_sense, zi_drive, bitgen)
 
@@ -840,7 +780,7 @@ def triad_substep(arena_f, arena_c, arena_i, flags, spring, inputs, end_s, start
     at += N_TRIAD_PARAMS
     bias = triad_f[at:at + 3 * count].reshape((3, count))
     incr = triad_i[TI_INCR:TI_INCR + N_COUNTS]
-    bias_bitgen = triad_i[TI_BITGEN:TI_BITGEN + 3]
+    bias_bitgen = triad_i[TI_BITGEN:TI_BITGEN + N_BITGEN]
     if not engine_done:
         beam_inputs(velocity, acceleration, angular_velocity, angular_acceleration, gravity, rotations_t,
                     lever, inputs)
@@ -871,7 +811,8 @@ def triad_substep(arena_f, arena_c, arena_i, flags, spring, inputs, end_s, start
 _HERE = os.path.dirname(__file__)
 #: The other files whose code or constants ``triad_substep`` compiles in; a kernel module that
 #: calls it depends on these and on this file (:data:`TRIAD_SUBSTEP_SOURCES`).
-SUBSTEP_DEPENDENCIES = [os.path.join(_HERE, "..", "physics", "kernels.py"),
+SUBSTEP_DEPENDENCIES = [os.path.join(_HERE, "_normal_kernel.py"),
+                        os.path.join(_HERE, "..", "physics", "kernels.py"),
                         os.path.join(_HERE, "..", "physics", "closed_form.py"),
                         os.path.join(_HERE, "..", "physics", "_exprel_kernel.py"),
                         os.path.join(_HERE, "..", "physics", "_modal_kernel.py"),

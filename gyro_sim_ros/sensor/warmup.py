@@ -35,7 +35,7 @@ from gyro_sim_ros.sensor.config import SensorConfig
 from gyro_sim_ros.sensor.fleet import GyroFleet
 from gyro_sim_ros.sensor.triad import GyroTriad
 
-KERNEL_MODULES = ("gyro_sim_ros.physics.kernels", "gyro_sim_ros.sensor.kernels",
+KERNEL_MODULES = ("gyro_sim_ros.physics.kernels", "gyro_sim_ros.sensor._normal_kernel", "gyro_sim_ros.sensor.kernels",
                   "gyro_sim_ros.sensor.fleet_kernels", "gyro_sim_ros.sensor.block_kernels")
 """The modules whose ``cache=True`` kernels :func:`warm_up` compiles."""
 
