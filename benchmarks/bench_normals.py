@@ -4,7 +4,7 @@
 ``--calls`` times in a numba loop, CPU nanoseconds per draw (``time.process_time``), for a
 numpy ``PCG64`` Generator through the two paths of the kernel: the state words stepped in
 registers (G_PCG64 set, the default) and the bit generator's C ``next_uint64`` called per word
-(G_PCG64 zeroed: the path of every other bit generator, and the only one before). numpy's own
+(G_PCG64 zeroed: the path of every other bit generator; same ziggurat code). numpy's own
 ``Generator.standard_normal(out=)`` of 516 values per call is the third row. The three are
 interleaved, ``--runs`` rounds, medians printed with the ratio and the machine's load.
 
