@@ -26,7 +26,7 @@ from numba.np.random._constants import (  # noqa: E402  numpy's ziggurat tables
 
 from gyro_sim_ros.sensor._chain_kernel import bit_generator_pointers, pcg64_words_address  # noqa: E402
 from gyro_sim_ros.sensor._kernel_layout import G_PCG64, N_BITGEN  # noqa: E402
-from gyro_sim_ros.sensor._normal_kernel import standard_normal_into  # noqa: E402
+from gyro_sim_ros.sensor._normal_kernel import SIGNED_WI, standard_normal_into  # noqa: E402
 
 SEEDS = [0, 1, 7, 42, 2**32 + 5, 2**63 - 1, 123456789012345678901234567890]
 SIZES = [1, 7, 516, 100_000]
@@ -78,6 +78,21 @@ def _ziggurat_paths(seed, size: int) -> tuple[np.ndarray, dict]:
             counts["wedge rejected"] += 1
         values[i] = x
     return values, counts
+
+
+def test_signed_widths_give_numpys_negated_products():
+    """The product rabs * SIGNED_WI[r & 0x1ff] is numpy's x = rabs * wi[idx], negated when bit 8 is set, to the bit.
+
+    Every layer and both signs, rabs from 0 (x = -0.0 when negated) to 2**52 - 1 and random.
+    """
+    rabs = np.concatenate([[0, 1, 2, 2**52 - 1], np.random.default_rng(0).integers(0, 2**52, 2000)]).astype(np.uint64)
+    for word_low in range(512):
+        idx, negative = word_low & 0xff, word_low >> 8
+        numpys = rabs * wi_double[idx]
+        if negative:
+            numpys = -numpys
+        ours = rabs * SIGNED_WI[word_low]
+        assert np.array_equal(ours.view(np.uint64), numpys.view(np.uint64)), word_low
 
 
 def test_default_rng_takes_the_register_path():
