@@ -13,11 +13,11 @@ terms, clipping, flags, counters). State lives in arrays updated in place, outpu
 to arrays the caller made: no array is boxed on the way back.
 
 The random draws are the numpy path's: the kernels draw them from the same Generator's
-bit generator (``_normal_kernel.standard_normal_into``: numpy's ziggurat line by line on
-numpy's PCG64 stepped in registers, or on any other bit generator's own C functions; the
-same numbers in the same order, and the Generator's state moves on as if numpy had drawn
-them; not thread-safe against other users of that Generator, as the chain owns it). The arithmetic is the same,
-element by element, as the numpy path, so results differ from it by rounding only (the
+bit generator (``_normal_kernel.standard_normal_into``: numpy's ziggurat on numpy's PCG64
+stepped in registers, or on any other bit generator's own C functions; the same numbers in
+the same order, and the Generator's state moves on as if numpy had drawn them; not
+thread-safe against other users of that Generator, as the chain owns it). The arithmetic is
+the same, element by element, as the numpy path, so results differ from it by rounding only (the
 low-pass is the direct-form-II-transposed recursion of ``scipy.signal.sosfilt``). Where
 numpy's compiled loops fuse a multiply-add (its SIMD complex product; OpenBLAS's 3 x 3
 products of the beam inputs) the kernels do the same fused operations (:func:`_fma`), so
@@ -31,8 +31,8 @@ entries and result bits are those of ``_kernel_layout.py``, which the Python sid
 The chain's ``backend="numba"`` selects these kernels; this module, and numba, are imported
 on the first sub-step, not with the package; ``cache=True`` compiles in the first process and
 later ones load the machine code from ``__pycache__``. Numba's cache does not follow calls into
-other files: it is flushed at import when one of the files compiled in (physics/kernels.py,
-physics/closed_form.py, physics/_exprel_kernel.py, physics/_modal_kernel.py,
+other files: it is flushed at import when one of the files compiled in (sensor/_normal_kernel.py,
+physics/kernels.py, physics/closed_form.py, physics/_exprel_kernel.py, physics/_modal_kernel.py,
 sensor/_kernel_layout.py) changed (``backend.refresh_stale_caches``).
 """
 
