@@ -15,7 +15,8 @@ continues where the kernel left it. The bit generator is given by the entries G_
   ctypes interface gives), one indirect call per word.
 
 Both run :func:`_ziggurat_normal`'s code, numpy's ``random_standard_normal``
-(distributions.c) line by line: the same numbers in the same order. Not thread-safe against
+(distributions.c) line by line but for a branch-free sign (the same doubles): the same numbers
+in the same order. Not thread-safe against
 other users of that Generator (the chain or the bias model owns it).
 """
 
