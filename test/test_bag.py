@@ -513,13 +513,13 @@ def _fail_writes_after(monkeypatch, count: int, exc: BaseException):
     """Make the ``count``-th message written raise ``exc`` (a full disk).
 
     Through rosbags' Writer.write (one message per call) or the MCAP storage's batched
-    ``write_many`` (the replay's path, bag/batched_writes.py).
+    ``write_frames`` (the replay's path, bag/batched_writes.py: a failing batch is not written).
     """
     from rosbags.rosbag2 import Writer
 
     from gyro_sim_ros.bag.mcap_storage import McapStorage
     monkeypatch.undo()                      # a fresh count on the real write
-    write, write_many, calls = Writer.write, McapStorage.write_many, [0]
+    write, write_frames, calls = Writer.write, McapStorage.write_frames, [0]
 
     def failing(self, *args, **kwargs):
         calls[0] += 1
@@ -527,14 +527,13 @@ def _fail_writes_after(monkeypatch, count: int, exc: BaseException):
             raise exc
         return write(self, *args, **kwargs)
 
-    def failing_many(self, messages):
-        if calls[0] + len(messages) >= count:
-            write_many(self, messages[:count - 1 - calls[0]])
+    def failing_many(self, frames):
+        if calls[0] + len(frames) >= count:
             raise exc
-        calls[0] += len(messages)
-        return write_many(self, messages)
+        calls[0] += len(frames)
+        return write_frames(self, frames)
     monkeypatch.setattr(Writer, "write", failing)
-    monkeypatch.setattr(McapStorage, "write_many", failing_many)
+    monkeypatch.setattr(McapStorage, "write_frames", failing_many)
 
 
 @pytest.mark.slow

@@ -134,15 +134,15 @@ def test_one_step_bag_is_byte_identical_to_the_per_input_path(tmp_path, calibrat
 def _fail_after(monkeypatch, n: int, error: BaseException) -> None:
     """Make the MCAP storage's n-th batched write raise ``error`` (in the writer process too)."""
     from gyro_sim_ros.bag.mcap_storage import McapStorage
-    write_many = McapStorage.write_many
+    write_frames = McapStorage.write_frames
     calls = [0]
 
-    def failing(self, messages):
+    def failing(self, frames):
         calls[0] += 1
         if calls[0] >= n:
             raise error
-        return write_many(self, messages)
-    monkeypatch.setattr(McapStorage, "write_many", failing)
+        return write_frames(self, frames)
+    monkeypatch.setattr(McapStorage, "write_frames", failing)
 
 
 def _no_children_left(timeout_s: float = 30.0) -> bool:
@@ -308,14 +308,22 @@ def test_block_writes_and_counts_equal_write_reading_per_reading():
             self.pending, self.written = [], []
 
         def write(self, connection, log_ns, data):
-            self.pending.append((connection, log_ns, data))
+            self.pending.append((connection.id, log_ns, data))
 
         def flush(self):
             self.written += self.pending
             self.pending = []
 
+        def write_frames(self, frames):
+            self.flush()
+            self.written += frames.messages()
+
+    def connection(conn_id):
+        return type("C", (), {"id": conn_id})()
+
     def sink():
-        return ReplayOutput(Collector(), {1: "motion", 2: "truth"}, {t: t for t in OUTPUT_TOPICS},
+        return ReplayOutput(Collector(), {1: connection(11), 2: connection(12)},
+                            {t: connection(20 + i) for i, t in enumerate(OUTPUT_TOPICS)},
                             ImuEncoder(OUTPUT_FRAME_ID, [1e-6, 0, 0, 0, 2e-6, 0, 0, 0, 3e-6], None),
                             Vector3StampedEncoder(OUTPUT_FRAME_ID))
     rng = np.random.default_rng(8)
@@ -329,17 +337,17 @@ def test_block_writes_and_counts_equal_write_reading_per_reading():
     stamps = START_NS + np.arange(n_readings, dtype=np.int64) * 1_000_000
     stamps[:3] = [-5, -1, 0]                        # before the epoch: not written (0 is)
     log = [START_NS + 10 * i for i in range(n_inputs)]
-    motion = [b"m%d" % i for i in range(n_inputs)]
-    truth = [b"t%d" % i for i in range(n_inputs)]
-    motion_conn, truth_conn = (type("C", (), {"id": i})() for i in (1, 2))
+    motion = rng.integers(0, 256, (n_inputs, 5), dtype=np.uint8)     # CDR rows
+    truth = rng.integers(0, 256, (n_inputs, 9), dtype=np.uint8)
+    motion_conn, truth_conn = connection(1), connection(2)
 
     one, one_tally = sink(), ReplayTally()
     start = 0
     for i, end in enumerate(ends.tolist()):        # the per-reading path, as replay's loop
-        one.copy_input(motion_conn, log[i], motion[i])
+        one.copy_input(motion_conn, log[i], motion[i].tobytes())
         for r in range(start, end):
             write_reading(one, one_tally, log[i], int(stamps[r]), floats[r].tolist(), flags[r].tolist())
-        one.copy_input(truth_conn, log[i], truth[i])
+        one.copy_input(truth_conn, log[i], truth[i].tobytes())
         start = end
     one.writer.flush()
     block, block_tally = sink(), ReplayTally(squared_error=[0.0, 0.0, 0.0])

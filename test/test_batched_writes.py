@@ -34,9 +34,11 @@ def _file(writer_class, messages, bulk: bool, chunk_size: int, compression) -> b
     if bulk:
         for at in range(0, len(messages), 97):         # batches that do not fit the chunks
             writer.add_messages(messages[at:at + 97])
-    else:
+    else:                                           # mcap's Writer, numbered per channel
+        numbers = {}
         for channel, ns, data in messages:
-            writer.add_message(channel, ns, data, ns)
+            numbers[channel] = numbers.get(channel, 0) + 1
+            writer.add_message(channel, ns, data, ns, numbers[channel])
     writer.add_metadata("rosbag2", {"serialized_metadata": "x"})
     writer.finish()
     return stream.getvalue()
@@ -52,6 +54,7 @@ def test_bulk_writer_writes_the_per_message_bytes(compression, chunk_size):
     read = [(c.id, m.log_time, m.data) for _, c, m in
             make_reader(io.BytesIO(expected)).iter_messages(log_time_order=False)]
     assert read == messages                    # the reference file holds what was written
+    assert _file(BulkMcapWriter, messages, False, chunk_size, compression) == expected
 
 
 def test_batched_writer_keeps_the_rosbags_counts(tmp_path):
@@ -80,3 +83,35 @@ def test_batched_writer_keeps_the_rosbags_counts(tmp_path):
         assert reader.message_count == 600
         assert [(c.id, ns, bytes(d)) for c, ns, d in reader.messages()] == \
             sorted(messages, key=lambda m: m[1])
+
+
+def test_frames_of_topics_place_each_message_and_number_each_channel():
+    import numpy as np
+
+    from gyro_sim_ros.bag.message_frames import TopicRows, frames_of_messages, frames_of_topics
+    rng = np.random.default_rng(3)
+    order = rng.permutation(60)                     # three topics interleaved at random
+    parts, expected = [], [None] * 60
+    for channel, (at, size) in enumerate(((0, 7), (20, 0), (45, 40)), start=1):
+        positions = order[at:at + {0: 20, 20: 25, 45: 15}[at]]
+        log_ns = rng.integers(0, 10**12, len(positions))
+        payloads = rng.integers(0, 256, (len(positions), size), dtype=np.uint8)
+        parts.append(TopicRows(channel, positions, log_ns, payloads))
+        for p, ns, row in zip(positions.tolist(), log_ns.tolist(), payloads, strict=True):
+            expected[p] = (channel, ns, row.tobytes())
+    frames = frames_of_topics(parts)
+    assert list(frames.messages()) == expected
+    reference = frames_of_messages(expected)        # the per-message framing: the same records
+    assert frames.records.tobytes() == reference.records.tobytes()
+    assert frames.starts.tolist() == reference.starts.tolist()
+    with pytest.raises(ValueError, match="each once"):
+        frames_of_topics([parts[0]._replace(positions=np.zeros(20, dtype=np.int64))] + parts[1:])
+
+
+def test_every_channel_is_numbered_from_one(tmp_path):
+    messages = _messages(400, seed=5)
+    data = _file(BulkMcapWriter, messages, True, 700, CompressionType.ZSTD)
+    seen = {}
+    for _, channel, message in make_reader(io.BytesIO(data)).iter_messages(log_time_order=False):
+        seen.setdefault(channel.id, []).append(message.sequence)
+    assert {c: s == list(range(1, len(s) + 1)) for c, s in seen.items()} == {1: True, 2: True, 3: True}

@@ -9,23 +9,27 @@ messages per simulated second of a one-step bag, more than the physics. Here a b
 * :class:`BatchedWriter` buffers the messages of a bag writer and writes them at sample
   boundaries (:meth:`BatchedWriter.flush`), keeping the rosbags Writer's per-connection
   counts and time span (what ``metadata.yaml`` says);
-* the storage's ``write_many`` (:class:`~gyro_sim_ros.bag.mcap_storage.McapStorage`) hands
-  the batch to :meth:`BulkMcapWriter.add_messages`, which does what ``add_message`` does per
-  message (statistics, message index, the record headers packed by numpy, the chunk closed at the same
-  message) with one buffer write per chunk's worth of messages, and each chunk's message
-  indexes with one ``struct.pack`` each.
+* a batch is framed as one :class:`~gyro_sim_ros.bag.message_frames.MessageFrames` (the
+  MCAP Message records back to back, made by numpy); ``bag record``'s writer builds its
+  blocks' frames directly from per-topic arrays (:func:`write_frames`,
+  :meth:`BatchedWriter.write_frames`);
+* the storage's ``write_frames`` (:class:`~gyro_sim_ros.bag.mcap_storage.McapStorage`) hands
+  them to :meth:`BulkMcapWriter.add_frames`, which does what ``add_message`` does per
+  message (statistics, sequence number, message index, the chunk closed at the same
+  message) with array operations and one buffer write per chunk's worth of messages.
 
 The file is byte-identical to the one-call-per-message path (``test_batched_writes.py``
 compares them). ``BulkMcapWriter`` reads the state of mcap 1.6.0's Writer and ChunkBuilder
 (``mcap==1.6.0`` is pinned in requirements.txt; the test fails if a new mcap changes them).
-A storage without ``write_many`` (rosbags' sqlite3) gets one ``write`` per message.
+It numbers each channel's messages 1, 2, 3 ... (MCAP's ``sequence``; mcap's default is 0),
+one by one or in frames alike. A storage without ``write_frames`` (rosbags' sqlite3) gets
+one ``write`` per message.
 """
 
 from __future__ import annotations
 
-import itertools
 import struct
-from collections import Counter
+from collections import defaultdict
 
 import numpy as np
 from mcap.opcode import Opcode
@@ -33,104 +37,116 @@ from mcap.records import MessageIndex
 from mcap.writer import Writer
 
 from gyro_sim_ros.bag.interrupts import raise_if_interrupted
+from gyro_sim_ros.bag.message_frames import MessageFrames, frames_of_messages, set_sequences
 
-#: MCAP Message record: opcode 0x05, record length, channel id, sequence, log time,
-#: publish time (then the data).
-_MESSAGE_HEAD = struct.Struct("<BQHIQQ")
-_MESSAGE_OPCODE = 0x05
-_FIXED_BYTES = 2 + 4 + 8 + 8            # the record's fields before the data
 _INDEX_HEAD = struct.Struct("<HI")      # MessageIndex: channel id, bytes of its records
 
 
-class _PackedMessageIndex(MessageIndex):
-    """A MessageIndex that writes its (log time, offset) pairs with one ``struct.pack``."""
+class _ArrayMessageIndex(MessageIndex):
+    """A MessageIndex whose records are (log time, offset) pairs and (k, 2) arrays of them.
+
+    ``write`` writes them as ``MessageIndex.write`` does, with one ``tobytes``.
+    """
 
     def write(self, stream) -> None:
         """Write the record as ``MessageIndex.write`` does."""
-        records = self.records
+        pairs = (np.concatenate([np.asarray(r, dtype="<u8").reshape(-1, 2) for r in self.records])
+                 if self.records else np.zeros((0, 2), dtype="<u8"))
         stream.start_record(Opcode.MESSAGE_INDEX)
-        stream.write(_INDEX_HEAD.pack(self.channel_id, len(records) * 16))
-        stream.write(struct.pack(f"<{2 * len(records)}Q", *itertools.chain.from_iterable(records)))
+        stream.write(_INDEX_HEAD.pack(self.channel_id, pairs.nbytes))
+        stream.write(pairs.tobytes())
         stream.finish_record()
 
 
 class BulkMcapWriter(Writer):
-    """The mcap Writer with :meth:`add_messages`: many ``add_message`` calls in one."""
+    """The mcap Writer with :meth:`add_frames` (many ``add_message`` calls in one) and sequences.
+
+    Every message gets its channel's next sequence number (1, 2, ...), the one-by-one
+    :meth:`add_message` as the batches.
+    """
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.sequences: dict = defaultdict(int)     # channel id -> messages written
+
+    def add_message(self, channel_id: int, log_time: int, data: bytes, publish_time: int,
+                    sequence: int | None = None) -> None:
+        """``Writer.add_message``; ``sequence`` None: the channel's next number."""
+        if sequence is None:
+            self.sequences[channel_id] += 1
+            sequence = self.sequences[channel_id]
+        super().add_message(channel_id, log_time, data, publish_time, sequence)
 
     def add_messages(self, messages: list) -> None:
-        """Add ``(channel_id, log_time, data)`` messages, published at their log time.
+        """Add ``(channel_id, log_time, data)`` messages, published at their log time (:meth:`add_frames`)."""
+        self.add_frames(frames_of_messages(messages))
 
-        The same file as ``add_message(channel_id, log_time, data, log_time)`` per message,
-        in order (chunked writers; otherwise it is that loop): per chunk the messages' record
-        headers are packed by numpy in one array and written with their data in one buffer
-        write; the statistics, message indexes and the chunk ends are those of the loop.
+    def add_frames(self, frames: MessageFrames) -> None:
+        """Add the messages of ``frames``, published at their log time, numbered per channel.
+
+        The same file as :meth:`add_message` per message, in order (chunked writers; otherwise
+        it is that loop): the statistics, the chunks' records (one buffer write per chunk's
+        worth), their message indexes and the chunk ends (a chunk closed after the message
+        that takes it past the chunk size) are those of the loop, made from the arrays.
         """
         builder = self._Writer__chunk_builder
         if not builder:
-            for channel_id, log_time, data in messages:
+            for channel_id, log_time, data in frames.messages():
                 self.add_message(channel_id, log_time, data, log_time)
             return
-        if not messages:
+        if not len(frames):
             return
-        channels, times, datas = (list(column) for column in zip(*messages, strict=True))
+        set_sequences(frames, self.sequences)
         stats = self._Writer__statistics
-        for channel_id, n in Counter(channels).items():        # Writer.add_message: the file's
-            stats.channel_message_counts[channel_id] += n      # statistics
-        _widen_many(stats, stats.message_count == 0, times)
-        stats.message_count += len(times)
-        sizes = np.fromiter(map(len, datas), dtype=np.int64, count=len(datas)) + _MESSAGE_HEAD.size
+        for channel_id, n in channel_counts(frames.channels):     # Writer.add_message: the
+            stats.channel_message_counts[channel_id] += n        # file's statistics
+        _widen(stats, stats.message_count == 0, frames.log_ns)
+        stats.message_count += len(frames)
         start = 0
-        while start < len(times):          # one chunk (or the rest of the batch) at a time
+        while start < len(frames):         # one chunk (or the rest of the batch) at a time
             buffer = builder.record_writer._buffer          # a new one per chunk
-            ends = buffer.tell() + np.cumsum(sizes[start:])
-            over = np.flatnonzero(ends > self._Writer__chunk_size)
-            stop = start + (int(over[0]) + 1 if len(over) else len(ends))
-            _add_to_chunk(builder, buffer, channels[start:stop], times[start:stop],
-                          datas[start:stop], (ends[:stop - start] - sizes[start:stop]).tolist())
-            if len(over):                  # Writer.__maybe_finalize_chunk: size > chunk_size
+            ends = buffer.tell() + frames.starts[start + 1:] - frames.starts[start]
+            first_over = int(np.searchsorted(ends, self._Writer__chunk_size, side="right"))
+            stop = start + min(first_over + 1, len(ends))
+            _add_to_chunk(builder, buffer, frames, start, stop)
+            if first_over < len(ends):     # Writer.__maybe_finalize_chunk: size > chunk_size
                 self._Writer__finalize_chunk()
             start = stop
 
 
-def _widen_many(span, first: bool, times: list) -> None:
+def channel_counts(channels: np.ndarray) -> list[tuple[int, int]]:
+    """Return (channel id, messages) of ``channels``, in order of first appearance (as a dict fills)."""
+    unique, first, counts = np.unique(channels, return_index=True, return_counts=True)
+    order = np.argsort(first)
+    return list(zip(unique[order].tolist(), counts[order].tolist(), strict=True))
+
+
+def _widen(span, first: bool, times: np.ndarray) -> None:
     """Take ``times`` into ``span``'s message_start_time / message_end_time (mcap's min / max).
 
     ``first``: the span holds no message yet (its start is then the first time's, not 0).
     """
-    span.message_start_time = min(times) if first else min(span.message_start_time, min(times))
-    span.message_end_time = max(span.message_end_time, max(times))
+    low, high = int(times.min()), int(times.max())
+    span.message_start_time = low if first else min(span.message_start_time, low)
+    span.message_end_time = max(span.message_end_time, high)
 
 
-_HEAD_DTYPE = np.dtype([("opcode", "u1"), ("length", "<u8"), ("channel", "<u2"),
-                        ("sequence", "<u4"), ("log_time", "<u8"), ("publish_time", "<u8")])
-
-
-def _add_to_chunk(builder, buffer, channels: list, times: list, datas: list, offsets: list) -> None:
-    """ChunkBuilder.add_message of each message (its record at ``offsets`` in ``buffer``)."""
-    _widen_many(builder, builder.num_messages == 0, times)
+def _add_to_chunk(builder, buffer, frames: MessageFrames, start: int, stop: int) -> None:
+    """ChunkBuilder.add_message of messages ``start:stop`` of ``frames`` (appended to ``buffer``)."""
+    times = frames.log_ns[start:stop]
+    _widen(builder, builder.num_messages == 0, times)
+    offsets = buffer.tell() + frames.starts[start:stop] - frames.starts[start]
+    ids = frames.channels[start:stop]
     indices = builder.message_indices
-    ids = np.array(channels)
-    unique, first = np.unique(ids, return_index=True)
-    times_array, offsets_array = np.array(times, dtype=np.uint64), np.array(offsets, dtype=np.uint64)
-    for channel_id in unique[np.argsort(first)].tolist():    # new indexes in order of appearance
+    for channel_id, _ in channel_counts(ids):                # new indexes in order of appearance
         index = indices.get(channel_id)
-        if index is None:
-            index = indices[channel_id] = _PackedMessageIndex(channel_id=channel_id, records=[])
+        if not isinstance(index, _ArrayMessageIndex):      # none yet, or one of add_message
+            index = indices[channel_id] = _ArrayMessageIndex(
+                channel_id=channel_id, records=[] if index is None else list(index.records))
         chosen = ids == channel_id
-        index.records += zip(times_array[chosen].tolist(), offsets_array[chosen].tolist(), strict=True)
-    builder.num_messages += len(times)
-    heads = np.zeros(len(times), dtype=_HEAD_DTYPE)
-    heads["opcode"] = _MESSAGE_OPCODE
-    heads["length"] = np.fromiter(map(len, datas), dtype=np.int64, count=len(datas)) + _FIXED_BYTES
-    heads["channel"] = channels
-    heads["log_time"] = times
-    heads["publish_time"] = times
-    packed = heads.tobytes()
-    size = _HEAD_DTYPE.itemsize
-    parts = [None] * (2 * len(datas))
-    parts[0::2] = [packed[at:at + size] for at in range(0, len(packed), size)]
-    parts[1::2] = datas
-    buffer.write(b"".join(parts))
+        index.records.append(np.column_stack((times[chosen], offsets[chosen])))
+    builder.num_messages += stop - start
+    buffer.write(frames.records[frames.starts[start]:frames.starts[stop]])
 
 
 class BatchedWriter:
@@ -169,32 +185,58 @@ class BatchedWriter:
             write_batch(self.writer, batch)
         raise_if_interrupted()
 
+    def write_frames(self, frames: MessageFrames) -> None:
+        """Write the buffered messages, then ``frames`` (whole samples), then raise a noted interrupt."""
+        batch, self.pending = self.pending, []
+        if batch:
+            write_batch(self.writer, batch)
+        write_frames(self.writer, frames)
+        raise_if_interrupted()
+
 
 def write_batch(writer, batch: list) -> None:
     """Write ``batch`` (connection, log time [ns], bytes) through rosbags ``writer``.
 
-    As ``writer.write`` per message would: the storage's ``write_many`` if it has one, and the
-    Writer's counts and time span for ``metadata.yaml``.
+    As ``writer.write`` per message would (:func:`write_frames`; a storage without
+    ``write_frames``: ``writer.write`` per message).
     """
-    storage = writer.storage
-    write_many = getattr(storage, "write_many", None)
-    if write_many is None:
+    if getattr(writer.storage, "write_frames", None) is None:
         for connection, log_ns, data in batch:
             writer.write(connection, log_ns, data)
         return
-    known = {c.id for c in writer.connections}
-    ids = [c.id for c, _, _ in batch]
-    counts = Counter(ids)
-    if not counts.keys() <= known:
+    _check_known(writer, {c.id for c, _, _ in batch})
+    write_frames(writer, frames_of_messages([(c.id, ns, data) for c, ns, data in batch]))
+
+
+def _check_known(writer, ids) -> None:
+    unknown = set(ids) - {c.id for c in writer.connections}
+    if unknown:
         from rosbags.rosbag2.errors import WriterError
-        raise WriterError(f"tried to write to unknown connections {sorted(counts.keys() - known)}")
-    times = [ns for _, ns, _ in batch]
-    write_many(list(zip(ids, times, [data if type(data) is bytes else bytes(data)
-                                     for _, _, data in batch], strict=True)))
-    for conn_id, n in counts.items():
+        raise WriterError(f"tried to write to unknown connections {sorted(unknown)}")
+
+
+def write_frames(writer, frames: MessageFrames) -> None:
+    """Write ``frames`` (channel ids = connection ids) through rosbags ``writer``.
+
+    As ``writer.write`` per message would: the storage's ``write_frames`` if it has one
+    (else ``writer.write`` of each message), and the Writer's counts and time span for
+    ``metadata.yaml``.
+    """
+    if not len(frames):
+        return
+    counts = channel_counts(frames.channels)
+    _check_known(writer, [channel_id for channel_id, _ in counts])
+    write = getattr(writer.storage, "write_frames", None)
+    if write is None:
+        connections = {c.id: c for c in writer.connections}
+        for channel_id, log_ns, data in frames.messages():
+            writer.write(connections[channel_id], log_ns, data)
+        return
+    write(frames)
+    for conn_id, n in counts:
         writer.counts[conn_id] += n
-    writer.min_timestamp = min(writer.min_timestamp, min(times))
-    writer.max_timestamp = max(writer.max_timestamp, max(times))
+    writer.min_timestamp = min(writer.min_timestamp, int(frames.log_ns.min()))
+    writer.max_timestamp = max(writer.max_timestamp, int(frames.log_ns.max()))
 
 
-__all__ = ["BatchedWriter", "BulkMcapWriter", "write_batch"]
+__all__ = ["BatchedWriter", "BulkMcapWriter", "channel_counts", "write_batch", "write_frames"]

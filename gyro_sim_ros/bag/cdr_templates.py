@@ -97,9 +97,17 @@ class TemplateEncoder:
         """Return the bytes ``serialize_cdr(build(sec, nanosec, values))`` gives."""
         return self._pack(*self._pick((sec, nanosec, *values, *self._literals)))
 
-
     def encode_many(self, sec: np.ndarray, nanosec: np.ndarray, values: np.ndarray) -> list[bytes]:
         """Return :meth:`encode` of each row: ``sec``, ``nanosec`` (N,), ``values`` (N, n_values).
+
+        The rows of :meth:`encode_rows` as bytes.
+        """
+        data = self.encode_rows(sec, nanosec, values).tobytes()
+        size = len(self._bytes)
+        return [data[at:at + size] for at in range(0, len(data), size)]
+
+    def encode_rows(self, sec: np.ndarray, nanosec: np.ndarray, values: np.ndarray) -> np.ndarray:
+        """Return :meth:`encode` of each row as the rows of a uint8 array (N, message bytes).
 
         The same bytes, made by numpy for the block: the sentinel message repeated, each
         varying field overwritten in place (float64, int32 and uint32 little endian, as the
@@ -111,14 +119,12 @@ class TemplateEncoder:
         if len(sec) and not (-2**31 <= sec.min() and sec.max() < 2**31
                              and 0 <= nanosec.min() and nanosec.max() < 2**32):
             raise struct.error("sec or nanosec out of the int32 / uint32 range")
-        size = len(self._bytes)
         rows = np.tile(np.frombuffer(self._bytes, dtype=np.uint8), (len(sec), 1))
         columns = {"i": sec.astype("<i4"), "I": nanosec.astype("<u4")}
         for offset, code, index in self._places:
             column = columns[code] if code in columns else values[:, index].astype("<f8")
             rows[:, offset:offset + column.itemsize] = column.view(np.uint8).reshape(len(sec), -1)
-        data = rows.tobytes()
-        return [data[at:at + size] for at in range(0, len(data), size)]
+        return rows
 
 
 def _place(data: bytes, pattern: bytes) -> int:

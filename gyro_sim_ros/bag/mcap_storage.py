@@ -169,14 +169,14 @@ class McapStorage:
         self._use_level()
         self._writer.add_message(connection.id, timestamp, bytes(data), timestamp)
 
-    def write_many(self, messages: list) -> None:
-        """Write ``(connection id, timestamp [ns], data)`` messages as :meth:`write` each would.
+    def write_frames(self, frames) -> None:
+        """Write :class:`~gyro_sim_ros.bag.message_frames.MessageFrames` as :meth:`write` of each would.
 
         A noted Ctrl-C / SIGTERM is left to the caller, which raises it after the batch
         (:class:`~gyro_sim_ros.bag.batched_writes.BatchedWriter`: batches of whole samples).
         """
         self._use_level()
-        self._writer.add_messages(messages)
+        self._writer.add_frames(frames)
 
     def close(self, version: int, metadata: str) -> None:
         """Finish the file: last chunk, rosbag2 metadata record, summary, footer."""

@@ -112,7 +112,7 @@ def _record(source: ReplayInput, scenario_input: ScenarioInput, out_path: Path, 
     encoder = BlockEncoder(scenario_input.message_type, scenario_input.frame_id)
 
     def encode_inputs(inputs: InputBlock) -> tuple:
-        return (inputs.log_ns, *encoder.encode(inputs))
+        return (inputs.log_ns, *encoder.encode_rows(inputs))
     with WriterProcess(out_path, source, variance, compression, encode_inputs) as writer, \
             warnings.catch_warnings():
         warnings.simplefilter("ignore", LargeDeflectionWarning)   # counted instead

@@ -130,7 +130,11 @@ class BlockEncoder:
         self.position = WorldPosition() if message_type == "odometry" else None
 
     def encode(self, block: InputBlock) -> tuple[list, list]:
-        """Return (base-motion CDR, truth CDR) of every sample of ``block``."""
+        """Return (base-motion CDR, truth CDR) of every sample of ``block`` (bytes each)."""
+        return tuple([row.tobytes() for row in rows] for rows in self.encode_rows(block))
+
+    def encode_rows(self, block: InputBlock) -> tuple[np.ndarray, np.ndarray]:
+        """Return (base-motion CDR, truth CDR) of every sample of ``block``: uint8 rows (N, bytes)."""
         sec, nanosec = np.divmod(np.array(block.log_ns, dtype=np.int64), NS_PER_S)
         s = block.states
         columns = [getattr(s, name) for name in TEMPLATE_FIELDS[self.message_type]]
@@ -139,8 +143,8 @@ class BlockEncoder:
                 orientation=q, linear_velocity=v), ns).tolist() for q, v, ns in zip(
                     s.orientation.tolist(), s.linear_velocity.tolist(), block.log_ns,
                     strict=True)]).reshape(-1, 3))
-        return (self.motion.encode_many(sec, nanosec, np.hstack(columns)),
-                self.truth.encode_many(sec, nanosec, s.angular_acceleration))
+        return (self.motion.encode_rows(sec, nanosec, np.hstack(columns)),
+                self.truth.encode_rows(sec, nanosec, s.angular_acceleration))
 
 
 __all__ = ["BlockEncoder", "InputBlock", "ScenarioInput", "input_blocks", "raw_samples", "sample_block"]

@@ -38,6 +38,7 @@ import numpy as np
 
 from gyro_sim_ros.bag._rosbag2 import bag_writer
 from gyro_sim_ros.bag.cdr_templates import TemplateEncoder
+from gyro_sim_ros.bag.message_frames import TopicRows, frames_of_topics
 from gyro_sim_ros.bag.replay import ReplayInput, ReplayOutput
 from gyro_sim_ros.bag.summary import ReplayTally
 from gyro_sim_ros.bag.topics import IMU_TOPIC, IN_PHASE_TOPIC, NS_PER_S, QUADRATURE_TOPIC, TRUE_RATE_TOPIC
@@ -90,15 +91,60 @@ class OutputTemplates(NamedTuple):
                    TemplateEncoder.of_encoder(sink.vector3_encoder.encode, 3))
 
 
+class BlockPlaces(NamedTuple):
+    """Where each message of a block goes in the replay's order (input, its readings, truth).
+
+    Attributes
+    ----------
+    motion, truth : ndarray of int (N,)
+        Positions of each input's base-motion copy and truth copy.
+    reading_input : ndarray of int (W,)
+        The input of each written reading.
+    imu : ndarray of int (L,)
+        Positions of the locked written readings' ``/imu/data_raw``.
+    true_rate : ndarray of int (W,)
+        Positions of each written reading's true rate; its in-phase and quadrature follow.
+    """
+
+    motion: np.ndarray
+    truth: np.ndarray
+    reading_input: np.ndarray
+    imu: np.ndarray
+    true_rate: np.ndarray
+
+
+def block_places(ends: np.ndarray, chosen: np.ndarray, lock: np.ndarray) -> BlockPlaces:
+    """Return the message positions of a block: inputs ``ends`` (:class:`Block`), readings ``chosen`` written.
+
+    Input i's messages: its base-motion copy, then for each of its written readings
+    (``chosen``, increasing; ``lock`` of each) ``/imu/data_raw`` if locked, true rate,
+    in-phase, quadrature, then its truth copy. So a reading j of input i starts after the
+    2 i copies of the earlier inputs, input i's base motion and the messages of the written
+    readings before it (all of earlier or the same input).
+    """
+    n_inputs = len(ends)
+    per_reading = 3 + lock.astype(np.int64)
+    before = np.zeros(len(chosen) + 1, dtype=np.int64)
+    np.cumsum(per_reading, out=before[1:])
+    reading_input = np.searchsorted(ends, chosen, side="right")
+    first = 2 * reading_input + before[:-1] + 1
+    reading_messages = before[np.searchsorted(reading_input, np.arange(n_inputs + 1), side="left")]
+    doubled = 2 * np.arange(n_inputs)
+    return BlockPlaces(doubled + reading_messages[:-1], doubled + reading_messages[1:] + 1,
+                       reading_input, first[lock], first + lock)
+
+
 def write_block(sink: ReplayOutput, tally: ReplayTally, motion_conn, truth_conn, block: Block,
                 encode_inputs: Callable, templates: OutputTemplates) -> None:
     """Write ``block`` as the replay loop writes its inputs: input, its readings, then the truth.
 
     ``encode_inputs(block.inputs)`` -> (log times [ns], base-motion CDR, truth CDR) of the N
-    inputs. The readings are counted and written as :func:`~gyro_sim_ros.bag.replay.write_reading`
-    does one by one (a reading not finite or stamped before the epoch is not written,
-    ``/imu/data_raw`` only if locked; the squared error summed in the same order), as block
-    operations; ``test_bag_blocks.py`` compares the two.
+    inputs (CDR as uint8 rows). The readings are counted and written as
+    :func:`~gyro_sim_ros.bag.replay.write_reading` does one by one (a reading not finite or
+    stamped before the epoch is not written, ``/imu/data_raw`` only if locked; the squared
+    error summed in the same order), as block operations: each topic's messages encoded as
+    one array, framed as one :class:`~gyro_sim_ros.bag.message_frames.MessageFrames` in the
+    replay's order (:func:`block_places`); ``test_bag_blocks.py`` compares the two.
     """
     log_times, motion, truth = encode_inputs(block.inputs)
     written, locked = tally.count_block(block.floats, block.flags, block.stamps_ns)
@@ -106,28 +152,18 @@ def write_block(sink: ReplayOutput, tally: ReplayTally, motion_conn, truth_conn,
     sec, nanosec = np.divmod(block.stamps_ns[chosen], NS_PER_S)
     rows = block.floats[chosen]
     lock = locked[chosen]
-    imu = iter(templates.imu.encode_many(sec[lock], nanosec[lock], rows[lock, 0]))
-    true_rate, in_phase, quadrature = (
-        templates.vector3.encode_many(sec, nanosec, rows[:, k]) for k in (3, 1, 2))
+    places = block_places(np.asarray(block.ends), chosen, lock)
+    log_ns = np.asarray(log_times, dtype=np.int64)
+    reading_log_ns = log_ns[places.reading_input]
     out = sink.connections
-    imu_conn, true_conn, in_phase_conn, quadrature_conn = (
-        out[IMU_TOPIC], out[TRUE_RATE_TOPIC], out[IN_PHASE_TOPIC], out[QUADRATURE_TOPIC])
-    motion_copy, truth_copy = sink.copies[motion_conn.id], sink.copies[truth_conn.id]
-    pending = sink.writer.pending
-    at, start, written_list, locked_list = 0, 0, written.tolist(), locked.tolist()
-    for log_ns, motion_cdr, truth_cdr, end in zip(log_times, motion, truth, block.ends.tolist(),
-                                                  strict=True):
-        pending.append((motion_copy, log_ns, motion_cdr))
-        for r in range(start, end):
-            if written_list[r]:
-                if locked_list[r]:
-                    pending.append((imu_conn, log_ns, next(imu)))
-                pending += ((true_conn, log_ns, true_rate[at]), (in_phase_conn, log_ns, in_phase[at]),
-                            (quadrature_conn, log_ns, quadrature[at]))
-                at += 1
-        pending.append((truth_copy, log_ns, truth_cdr))
-        start = end
-    sink.writer.flush()
+    parts = [TopicRows(sink.copies[motion_conn.id].id, places.motion, log_ns, motion),
+             TopicRows(out[IMU_TOPIC].id, places.imu, reading_log_ns[lock],
+                       templates.imu.encode_rows(sec[lock], nanosec[lock], rows[lock, 0]))]
+    for after, (topic, k) in enumerate(((TRUE_RATE_TOPIC, 3), (IN_PHASE_TOPIC, 1), (QUADRATURE_TOPIC, 2))):
+        parts.append(TopicRows(out[topic].id, places.true_rate + after, reading_log_ns,
+                               templates.vector3.encode_rows(sec, nanosec, rows[:, k])))
+    parts.append(TopicRows(sink.copies[truth_conn.id].id, places.truth, log_ns, truth))
+    sink.writer.write_frames(frames_of_topics(parts))
 
 
 class _AbortError(Exception):
@@ -279,4 +315,4 @@ class WriterProcess:
             self.close()
 
 
-__all__ = ["Block", "OutputTemplates", "WriterProcess", "write_block"]
+__all__ = ["Block", "BlockPlaces", "OutputTemplates", "WriterProcess", "block_places", "write_block"]
