@@ -115,3 +115,29 @@ def test_every_channel_is_numbered_from_one(tmp_path):
     for _, channel, message in make_reader(io.BytesIO(data)).iter_messages(log_time_order=False):
         seen.setdefault(channel.id, []).append(message.sequence)
     assert {c: s == list(range(1, len(s) + 1)) for c, s in seen.items()} == {1: True, 2: True, 3: True}
+
+
+@pytest.mark.parametrize("periodic", [True, False])
+def test_frames_of_a_repeating_order_are_the_per_message_frames(periodic):
+    # a block of inputs making two readings each: per period 1 + 2 x 3 + 1 messages on four
+    # channels; the second case swaps two messages of one period (scattered instead)
+    import numpy as np
+
+    from gyro_sim_ros.bag.message_frames import TopicRows, frames_of_messages, frames_of_topics
+    rng = np.random.default_rng(4)
+    periods, layout = 30, [1, 2, 3, 4, 2, 3, 4, 5]          # channel of each place in a period
+    channel_of = np.tile(layout, periods)
+    if not periodic:
+        channel_of[[9, 10]] = channel_of[[10, 9]]
+    parts = []
+    for channel, size in zip((1, 2, 3, 4, 5), (9, 20, 0, 13, 4), strict=True):
+        positions = np.flatnonzero(channel_of == channel)
+        parts.append(TopicRows(channel, positions, rng.integers(0, 10**12, len(positions)),
+                               rng.integers(0, 256, (len(positions), size), dtype=np.uint8)))
+    expected = [None] * len(channel_of)
+    for part in parts:
+        for p, ns, row in zip(part.positions.tolist(), part.log_ns.tolist(), part.payloads, strict=True):
+            expected[p] = (part.channel, ns, row.tobytes())
+    frames = frames_of_topics(parts)
+    assert list(frames.messages()) == expected
+    assert frames.records.tobytes() == frames_of_messages(expected).records.tobytes()

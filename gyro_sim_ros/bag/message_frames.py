@@ -21,6 +21,7 @@ publish time = log time, data); the sequence field is left 0 for the writer to f
 
 from __future__ import annotations
 
+import math
 from typing import Iterator, NamedTuple
 
 import numpy as np
@@ -97,6 +98,12 @@ def _heads(channels, log_ns, data_bytes) -> np.ndarray:
 def frames_of_topics(parts: list[TopicRows]) -> MessageFrames:
     """Return the batch of the messages of ``parts``, each at its position.
 
+    Each part's records are made as one array (header fields and payload). A batch whose
+    order repeats with a period (the messages of one period in the same order each time: a
+    block of inputs that each made the same readings) is their columns side by side, one
+    copy (:func:`_periodic_records`); any other order scatters each part's records to its
+    byte offsets.
+
     Raises
     ------
     ValueError
@@ -116,15 +123,45 @@ def frames_of_topics(parts: list[TopicRows]) -> MessageFrames:
         raise ValueError("message positions are not 0..N-1, each once")
     starts = np.zeros(n + 1, dtype=np.int64)
     np.cumsum(sizes, out=starts[1:])
-    records = np.empty(int(starts[-1]), dtype=np.uint8)
-    for part in parts:
-        k, data_bytes = part.payloads.shape
-        rows = np.empty(k, dtype=np.dtype([("head", RECORD_HEAD), ("data", "u1", (data_bytes,))]))
-        rows["head"] = _heads(part.channel, part.log_ns, data_bytes)
-        rows["data"] = part.payloads
-        size = rows.dtype.itemsize
-        records[starts[part.positions][:, None] + np.arange(size)] = rows.view(np.uint8).reshape(k, size)
+    rows = [_records(part) for part in parts]
+    records = _periodic_records(parts, rows, n)
+    if records is None:
+        records = np.empty(int(starts[-1]), dtype=np.uint8)
+        for part, part_rows in zip(parts, rows, strict=True):
+            records[starts[part.positions][:, None] + np.arange(part_rows.shape[1])] = part_rows
     return MessageFrames(channels, log_ns, starts, records)
+
+
+def _records(part: TopicRows) -> np.ndarray:
+    """Return the Message records of ``part`` as uint8 rows (k, record bytes)."""
+    k, data_bytes = part.payloads.shape
+    rows = np.empty(k, dtype=np.dtype([("head", RECORD_HEAD), ("data", "u1", (data_bytes,))]))
+    rows["head"] = _heads(part.channel, part.log_ns, data_bytes)
+    rows["data"] = part.payloads
+    return rows.view(np.uint8).reshape(k, rows.dtype.itemsize)
+
+
+def _periodic_records(parts: list[TopicRows], rows: list[np.ndarray], n: int) -> np.ndarray | None:
+    """Return the records in order if the batch is g periods of one order, else None.
+
+    g: the greatest common divisor of the parts' message counts; a part with m messages per
+    period must have them at the same places of every period (positions of period p = those
+    of period 0 + p * n / g). The batch is then, row by row, the parts' records of each
+    period side by side in the period's order. The positions are valid (checked before).
+    """
+    periods = math.gcd(*(len(p.positions) for p in parts))
+    if periods < 2:
+        return None
+    period = n // periods
+    columns = []
+    for part, part_rows in zip(parts, rows, strict=True):
+        per_period = len(part.positions) // periods
+        grid = np.asarray(part.positions).reshape(periods, per_period)
+        if not (grid == grid[0] + period * np.arange(periods)[:, None]).all():
+            return None
+        columns += [(int(grid[0, j]), part_rows[j::per_period]) for j in range(per_period)]
+    columns.sort(key=lambda column: column[0])
+    return np.hstack([column for _, column in columns]).reshape(-1)
 
 
 def frames_of_messages(messages: list) -> MessageFrames:
