@@ -15,21 +15,18 @@ messages per simulated second of a one-step bag, more than the physics. Here a b
   :meth:`BatchedWriter.write_frames`);
 * the storage's ``write_frames`` (:class:`~gyro_sim_ros.bag.mcap_storage.McapStorage`) hands
   them to :meth:`BulkMcapWriter.add_frames`, which does what ``add_message`` does per
-  message (statistics, sequence number, message index, the chunk closed at the same
+  message (statistics, message index, the chunk closed at the same
   message) with array operations and one buffer write per chunk's worth of messages.
 
 The file is byte-identical to the one-call-per-message path (``test_batched_writes.py``
 compares them). ``BulkMcapWriter`` reads the state of mcap 1.6.0's Writer and ChunkBuilder
 (``mcap==1.6.0`` is pinned in requirements.txt; the test fails if a new mcap changes them).
-It numbers each channel's messages 1, 2, 3 ... (MCAP's ``sequence``; mcap's default is 0),
-one by one or in frames alike. A storage without ``write_frames`` (rosbags' sqlite3) gets
-one ``write`` per message.
+A storage without ``write_frames`` (rosbags' sqlite3) gets one ``write`` per message.
 """
 
 from __future__ import annotations
 
 import struct
-from collections import defaultdict
 
 import numpy as np
 from mcap.opcode import Opcode
@@ -37,7 +34,7 @@ from mcap.records import MessageIndex
 from mcap.writer import Writer
 
 from gyro_sim_ros.bag.interrupts import raise_if_interrupted
-from gyro_sim_ros.bag.message_frames import MessageFrames, frames_of_messages, set_sequences
+from gyro_sim_ros.bag.message_frames import MessageFrames, frames_of_messages
 
 _INDEX_HEAD = struct.Struct("<HI")      # MessageIndex: channel id, bytes of its records
 
@@ -59,30 +56,14 @@ class _ArrayMessageIndex(MessageIndex):
 
 
 class BulkMcapWriter(Writer):
-    """The mcap Writer with :meth:`add_frames` (many ``add_message`` calls in one) and sequences.
-
-    Every message gets its channel's next sequence number (1, 2, ...), the one-by-one
-    :meth:`add_message` as the batches.
-    """
-
-    def __init__(self, *args, **kwargs) -> None:
-        super().__init__(*args, **kwargs)
-        self.sequences: dict = defaultdict(int)     # channel id -> messages written
-
-    def add_message(self, channel_id: int, log_time: int, data: bytes, publish_time: int,
-                    sequence: int | None = None) -> None:
-        """``Writer.add_message``; ``sequence`` None: the channel's next number."""
-        if sequence is None:
-            self.sequences[channel_id] += 1
-            sequence = self.sequences[channel_id]
-        super().add_message(channel_id, log_time, data, publish_time, sequence)
+    """The mcap Writer with :meth:`add_frames`: many ``add_message`` calls in one."""
 
     def add_messages(self, messages: list) -> None:
         """Add ``(channel_id, log_time, data)`` messages, published at their log time (:meth:`add_frames`)."""
         self.add_frames(frames_of_messages(messages))
 
     def add_frames(self, frames: MessageFrames) -> None:
-        """Add the messages of ``frames``, published at their log time, numbered per channel.
+        """Add the messages of ``frames``, published at their log time (sequence 0, as ``add_message``).
 
         The same file as :meth:`add_message` per message, in order (chunked writers; otherwise
         it is that loop): the statistics, the chunks' records (one buffer write per chunk's
@@ -96,7 +77,6 @@ class BulkMcapWriter(Writer):
             return
         if not len(frames):
             return
-        set_sequences(frames, self.sequences)
         stats = self._Writer__statistics
         for channel_id, n in channel_counts(frames.channels):     # Writer.add_message: the
             stats.channel_message_counts[channel_id] += n        # file's statistics

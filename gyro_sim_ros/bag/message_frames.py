@@ -14,9 +14,8 @@ and indexes them with array operations. Two ways to make one:
 * :func:`frames_of_messages`: from ``(channel id, log time, bytes)`` tuples (a replay's
   messages, encoded one by one).
 
-The record is MCAP's Message (opcode 0x05, record length, channel id, sequence, log time,
-publish time = log time, data); the sequence field is left 0 for the writer to fill
-(:func:`set_sequences`).
+The record is MCAP's Message (opcode 0x05, record length, channel id, sequence 0 as the mcap
+Writer's default, log time, publish time = log time, data).
 """
 
 from __future__ import annotations
@@ -31,7 +30,6 @@ RECORD_HEAD = np.dtype([("opcode", "u1"), ("length", "<u8"), ("channel", "<u2"),
                         ("sequence", "<u4"), ("log_time", "<u8"), ("publish_time", "<u8")])
 _MESSAGE_OPCODE = 0x05
 _LENGTH_BYTES = 9                                   # opcode and length: not in the record length
-_SEQUENCE_AT = RECORD_HEAD.fields["sequence"][1]    # byte of the sequence field in a record
 
 
 class MessageFrames(NamedTuple):
@@ -46,7 +44,7 @@ class MessageFrames(NamedTuple):
     starts : ndarray of int64 (N + 1,)
         Record i is ``records[starts[i]:starts[i + 1]]``.
     records : ndarray of uint8
-        The records (writable: the writer fills the sequence fields).
+        The records.
     """
 
     channels: np.ndarray
@@ -179,24 +177,7 @@ def frames_of_messages(messages: list) -> MessageFrames:
     starts = np.zeros(len(datas) + 1, dtype=np.int64)
     np.cumsum(data_bytes + size, out=starts[1:])
     return MessageFrames(np.array(channels, dtype=np.uint16), np.array(times, dtype=np.int64), starts,
-                         np.frombuffer(bytearray(b"".join(parts)), dtype=np.uint8))
+                         np.frombuffer(b"".join(parts), dtype=np.uint8))
 
 
-def set_sequences(frames: MessageFrames, counts: dict) -> None:
-    """Write the per-channel sequence numbers, continuing ``counts`` (channel id -> messages so far).
-
-    A channel's messages get 1, 2, 3 ... in order, as a publisher's sequence numbers; ``counts``
-    is updated.
-    """
-    sequences = np.zeros(len(frames), dtype="<u4")
-    for channel in np.unique(frames.channels).tolist():
-        chosen = np.flatnonzero(frames.channels == channel)
-        first = counts.get(channel, 0)
-        sequences[chosen] = np.arange(first + 1, first + 1 + len(chosen))
-        counts[channel] = first + len(chosen)
-    at = frames.starts[:-1, None] + (_SEQUENCE_AT + np.arange(4))
-    frames.records[at] = sequences.view(np.uint8).reshape(-1, 4)
-
-
-__all__ = ["MessageFrames", "RECORD_HEAD", "TopicRows", "frames_of_messages", "frames_of_topics",
-           "set_sequences"]
+__all__ = ["MessageFrames", "RECORD_HEAD", "TopicRows", "frames_of_messages", "frames_of_topics"]
