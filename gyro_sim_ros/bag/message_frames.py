@@ -1,10 +1,10 @@
-"""A batch of MCAP Message records as arrays: framed, numbered and indexed by numpy.
+"""A batch of MCAP Message records as arrays: framed, chunked and indexed by numpy.
 
 A one-step record writes ~6000 messages per simulated second; framing them one by one in
 Python (a record header per message, a list entry, an index pair) cost more than the MCAP
 bytes. Here a batch is one :class:`MessageFrames`: the records of N messages back to back in
 one byte array, with their channel ids, log times and record starts as arrays, so that the
-writer (:meth:`~gyro_sim_ros.bag.batched_writes.BulkMcapWriter.add_frames`) numbers, chunks
+writer (:meth:`~gyro_sim_ros.bag.batched_writes.BulkMcapWriter.add_frames`) chunks
 and indexes them with array operations. Two ways to make one:
 
 * :func:`frames_of_topics`: from per-topic payload rows (a topic's CDR messages of a block
