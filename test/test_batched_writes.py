@@ -129,3 +129,18 @@ def test_frames_of_a_repeating_order_are_the_per_message_frames(periodic):
     frames = frames_of_topics(parts)
     assert list(frames.messages()) == expected
     assert frames.records.tobytes() == frames_of_messages(expected).records.tobytes()
+
+
+def test_frames_reach_a_storage_without_write_frames_one_by_one(tmp_path):
+    from rosbags.rosbag2 import Reader
+
+    from gyro_sim_ros.bag._rosbag2 import bag_writer, typestore
+    from gyro_sim_ros.bag.batched_writes import write_frames
+    from gyro_sim_ros.bag.message_frames import frames_of_messages
+    messages = _messages(120, seed=2)
+    with bag_writer(tmp_path / "bag", "sqlite3") as writer:
+        for i in (1, 2, 3):
+            writer.add_connection(f"/t{i}", "std_msgs/msg/Empty", typestore=typestore())
+        write_frames(writer, frames_of_messages(messages))
+    with Reader(tmp_path / "bag") as reader:
+        assert sorted((c.id, ns, bytes(d)) for c, ns, d in reader.messages()) == sorted(messages)
