@@ -2,9 +2,14 @@
 
 The input path is ``bag replay``'s (``bag/replay.py``): the bag's input topic decoded by its
 decoders and pushed through gyro_node's :class:`~gyro_sim_ros.pipeline.InputPipeline`
-(model time, resets, skips, the motion estimator), whose "triad" here is a
-:class:`~gyro_sim_ros.sensor.fleet.GyroFleet` of a chunk's devices: one batched call per
-sub-step for the chunk. Per device the error statistics of
+(model time, resets, skips, the motion estimator) to the "triad", here a
+:class:`~gyro_sim_ros.sensor.fleet.GyroFleet` of a chunk's devices. That input path does not
+depend on the devices, so it runs once per process (:mod:`~gyro_sim_ros.population.replay_input`,
+cached by the bag's identity), and each chunk steps its fleet through the recorded inputs
+:data:`BLOCK_INPUTS` at a time (``GyroFleet.update_block``: one compiled call for every
+device and input of a block; the loop of ``update_rows`` bit for bit). ``block_inputs=0``
+runs the reference instead: the bag decoded per chunk, the pipeline driving the fleet input
+by input (the same rows, byte for byte: ``test_population_replay_blocks.py``). Per device the error statistics of
 :mod:`~gyro_sim_ros.population.replay_stats`; ``--bags K`` also writes the output bags of
 devices 0..K-1 with ``bag replay``'s writer (the single-device path).
 
@@ -21,7 +26,6 @@ the timing.
 from __future__ import annotations
 
 import functools
-import hashlib
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -36,6 +40,7 @@ from gyro_sim_ros.errors import InputError
 from gyro_sim_ros.pipeline import MODEL_T0_NS
 from gyro_sim_ros.population.characterize import factory_calibration
 from gyro_sim_ros.population.commands import population_identity
+from gyro_sim_ros.population.replay_input import bag_identity, replay_input
 from gyro_sim_ros.population.replay_plots import plot_replay
 from gyro_sim_ros.population.replay_stats import ErrorStatistics
 from gyro_sim_ros.population.runner import DEFAULT_CHUNK_SIZE, run_population
@@ -51,6 +56,9 @@ CALIBRATIONS = ("nominal", "factory")
 """``--calibration`` choices: the nominal device's calibration on every device, or each its own."""
 FACTORY_FAILED = "nominal (factory: drive did not lock)"
 """A device's ``calibration`` column when ``factory`` could not calibrate it."""
+
+BLOCK_INPUTS = 500
+"""Inputs per ``GyroFleet.update_block`` call of a chunk (0.5 s of a 1 kHz bag; memory ~D x 0.15 MB)."""
 
 NOISE_STREAM = 1
 """Third entropy word of a device's noise seed (its sampling uses [seed, index])."""
@@ -82,6 +90,7 @@ class ReplayJob:
     seed: int
     backend: str | None = None
     calibration_mode: str = "nominal"   # one of CALIBRATIONS
+    block_inputs: int = BLOCK_INPUTS    # inputs per GyroFleet.update_block call; 0: per input (the reference)
 
     def device(self, index: int) -> ReplayDevice:
         """Return device ``index``: its config, calibration, noise seed and the calibration used."""
@@ -98,17 +107,38 @@ class ReplayJob:
 def replay_rows(job: ReplayJob, indices: range) -> list[dict]:
     """Replay the bag through the devices ``indices`` as one fleet; one row of figures per device."""
     devices = [job.device(i) for i in indices]
-    configs = [d[0] for d in devices]
-    used = [d.calibration_used for d in devices]
+    replay = _replay_blocks if job.block_inputs else _replay_per_input
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", LargeDeflectionWarning)     # counted in the saturation figures
+        statistics, counts = replay(job, devices)
+    return [{"index": i, **closed_form_figures(device.config), "calibration": device.calibration_used, **row,
+             **counts} for i, device, row in zip(indices, devices, statistics.rows(), strict=True)]
 
-    def make_fleet(start_time_s: float) -> GyroFleet:
-        return GyroFleet.build(configs, [d[2] for d in devices], start_time_s, [d[1] for d in devices],
-                               backend=job.backend)
-    pipeline = pipeline_of(make_fleet, job.nominal.electronics.output_rate_hz)
+
+def _fleet(job: ReplayJob, devices: list[ReplayDevice], start_time_s: float) -> GyroFleet:
+    """Return the fleet of ``devices`` powered on at ``start_time_s``."""
+    return GyroFleet.build([d.config for d in devices], [d.noise_seed for d in devices], start_time_s,
+                           [d.calibration for d in devices], backend=job.backend)
+
+
+def _replay_blocks(job: ReplayJob, devices: list[ReplayDevice]) -> tuple[ErrorStatistics, dict]:
+    """Step the fleet over the bag's recorded input (``replay_input``), ``job.block_inputs`` inputs per call."""
+    inputs = replay_input(job.bag, job.topic, job.nominal.electronics.output_rate_hz)
+    statistics = ErrorStatistics(len(devices), MODEL_T0_NS / 1e9)
+    for segment in inputs.segments:
+        fleet = _fleet(job, devices, segment.start_s)
+        for stamps_s, motions in segment.blocks(job.block_inputs):
+            statistics.add_inputs(*fleet.update_block(stamps_s, motions))
+    return statistics, {"inputs": inputs.inputs, "rejected_inputs": inputs.rejected_inputs,
+                        "resets": inputs.resets}
+
+
+def _replay_per_input(job: ReplayJob, devices: list[ReplayDevice]) -> tuple[ErrorStatistics, dict]:
+    """Run the reference: the bag decoded here, each input through the node's pipeline to the fleet."""
+    pipeline = pipeline_of(functools.partial(_fleet, job, devices), job.nominal.electronics.output_rate_hz)
     statistics = ErrorStatistics(len(devices), MODEL_T0_NS / 1e9)
     tally = ReplayTally()
-    with warnings.catch_warnings(), bag_reader(job.bag) as reader:
-        warnings.simplefilter("ignore", LargeDeflectionWarning)     # counted in the saturation figures
+    with bag_reader(job.bag) as reader:
         source = ReplayInput.resolve(reader, Path(job.bag), job.topic)
         for _, log_ns, data in messages(reader, source.connections, source.path):
             tally.count_input(log_ns)
@@ -116,30 +146,14 @@ def replay_rows(job: ReplayJob, indices: range) -> list[dict]:
             if advance is not None:
                 statistics.add(advance.stamps, advance.floats, advance.flags)
     rejected = sum(tally.rejected.values()) + sum(pipeline.estimator.counts.values())
-    return [{"index": i, **closed_form_figures(config), "calibration": mode, **row, "inputs": tally.inputs,
-             "rejected_inputs": rejected, "resets": pipeline.resets}
-            for i, config, mode, row in zip(indices, configs, used, statistics.rows(), strict=True)]
-
-
-def bag_identity(path: Path) -> str:
-    """SHA-256 of a bag folder's metadata.yaml (its files, sizes and message counts).
-
-    A bag without one (a recorder killed before it wrote it; a bare .mcap file): of its
-    files' names and sizes.
-    """
-    path = Path(path)
-    metadata = path / "metadata.yaml"
-    if metadata.is_file():
-        return hashlib.sha256(metadata.read_bytes()).hexdigest()
-    files = [path] if path.is_file() else sorted(f for f in path.iterdir() if f.is_file())
-    return hashlib.sha256("\n".join(f"{f.name} {f.stat().st_size}" for f in files).encode()).hexdigest()
+    return statistics, {"inputs": tally.inputs, "rejected_inputs": rejected, "resets": pipeline.resets}
 
 
 def replay_population(bag: Path, tolerances: ToleranceSet, nominal: SensorConfig, n_devices: int, seed: int,
                       out_dir: Path, *, topic: str | None = None, bags: int = 0, workers: int = 0,
                       scheduler: str | None = None, chunk_size: int = DEFAULT_CHUNK_SIZE, progress: bool = False,
                       calibration: Calibration | None = None, backend: str | None = None,
-                      calibration_mode: str = "nominal", notify=None) -> list[dict]:
+                      calibration_mode: str = "nominal", notify=None, block_inputs: int = BLOCK_INPUTS) -> list[dict]:
     """Replay ``bag`` through ``n_devices`` devices; write ``OUT/replay.csv``, its summary, PNGs, bags.
 
     The input topic is resolved (and the bag checked) here, before any device runs; a truncated
@@ -169,7 +183,10 @@ def replay_population(bag: Path, tolerances: ToleranceSet, nominal: SensorConfig
         notify(f"truncated:  {recovery.line()}")
     if calibration is None:
         calibration = calibrate(nominal)
-    job = ReplayJob(str(bag.resolve()), topic, tolerances, nominal, calibration, seed, backend, calibration_mode)
+    if block_inputs < 0:
+        raise InputError(f"block_inputs must be >= 0, got {block_inputs}")
+    job = ReplayJob(str(bag.resolve()), topic, tolerances, nominal, calibration, seed, backend, calibration_mode,
+                    block_inputs)
     identity = {**population_identity("replay", tolerances, nominal, seed), "bag_sha256": bag_identity(bag),
                 "topic": topic, "calibration": calibration_mode}
     rows = run_population(functools.partial(replay_rows, job), n_devices, out_dir, "replay", identity,
@@ -188,12 +205,12 @@ def write_device_bag(job: ReplayJob, index: int, out_dir: Path) -> Path:
     path = out_dir / "bags" / f"device_{index:07d}"
     if (path / "metadata.yaml").exists():
         return path                        # written by an earlier run of the same folder
-    config, calibration, noise_seed, _ = job.device(index)
+    device = job.device(index)
     path.parent.mkdir(parents=True, exist_ok=True)
-    replay_bag(job.bag, path, job.topic, seed=noise_seed, config=config, calibration=calibration)
+    replay_bag(job.bag, path, job.topic, seed=device.noise_seed, config=device.config, calibration=device.calibration)
     return path
 
 
-__all__ = ["CALIBRATIONS", "FACTORY_FAILED", "ReplayDevice", "ReplayJob", "device_noise_seed",
+__all__ = ["BLOCK_INPUTS", "CALIBRATIONS", "FACTORY_FAILED", "ReplayDevice", "ReplayJob", "device_noise_seed",
            "replay_rows", "replay_population", "write_device_bag",
            "bag_identity"]

@@ -79,6 +79,19 @@ class ErrorStatistics:
         self.max_abs = np.maximum(self.max_abs, np.abs(e).max(axis=1))
         self.used += n_b
 
+    def add_inputs(self, stamps: np.ndarray, floats: np.ndarray, flags: np.ndarray, ends: np.ndarray) -> None:
+        """Take the readings of consecutive inputs (``GyroFleet.update_block``), input by input.
+
+        Input i made readings ``ends[i-1]:ends[i]``; each input's are one :meth:`add`, as when
+        the fleet is stepped input by input, so the sums (and the figures) are the same bit for bit.
+        """
+        stamps = stamps.tolist()
+        start = 0
+        for end in np.unique(ends).tolist():
+            if end > start:
+                self.add(stamps[start:end], floats[:, start:end], flags[:, start:end])
+                start = end
+
     def rows(self) -> list[dict]:
         """Per device: readings, locked readings, lock time, saturated readings, then per axis the figures."""
         rows = []

@@ -1,0 +1,152 @@
+"""A bag's base motion as the fleet sees it: decoded and estimated once per process (``population replay``).
+
+What a device's triad does in ``bag replay`` depends on the bag alone up to the triad: the
+decoders, the node's :class:`~gyro_sim_ros.pipeline.InputPipeline` (model time, resets,
+skips) and its motion estimator hand the triad a sequence of calls, (re)start at model time
+t0, then ``update_rows(t, motion)`` input after input, that is the same for every device.
+:func:`replay_input` runs that input path once, with an :class:`InputRecorder` in the
+triad's place (the same stamp checks as ``GyroFleet.update_rows``, so the pipeline counts
+and skips exactly what it would with a fleet), and keeps the calls as :class:`Segment` s
+(one per (re)start: its start time, its inputs' stamps and motions as a
+:class:`~gyro_sim_ros.physics.motion.MotionBlock`) with the input counts of the rows
+(``inputs``, ``rejected_inputs``, ``resets``).
+
+A chunk then builds its fleet at each segment's start and steps it through the segment in
+blocks of inputs with ``GyroFleet.update_block`` (one compiled call per block for every
+device), which is the loop of ``update_rows`` bit for bit: the readings of the per-input
+path. The result is cached per process (a Dask worker keeps it across its chunks), keyed by
+the bag's path and identity (:func:`bag_identity`), the topic and the output rate.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import hashlib
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from gyro_sim_ros.bag._rosbag2 import bag_reader, messages
+from gyro_sim_ros.bag.replay import ReplayInput, advance_input, pipeline_of
+from gyro_sim_ros.bag.summary import ReplayTally
+from gyro_sim_ros.errors import InputError
+from gyro_sim_ros.physics.motion import BaseMotion, MotionBlock
+
+MOTION_FIELDS = dataclasses.fields(MotionBlock)
+CACHED_INPUTS = 2
+"""Bags (or topics) whose replay input a process keeps."""
+
+
+def bag_identity(path: Path) -> str:
+    """SHA-256 of a bag folder's metadata.yaml (its files, sizes and message counts).
+
+    A bag without one (a recorder killed before it wrote it; a bare .mcap file): of its
+    files' names and sizes.
+    """
+    path = Path(path)
+    metadata = path / "metadata.yaml"
+    if metadata.is_file():
+        return hashlib.sha256(metadata.read_bytes()).hexdigest()
+    files = [path] if path.is_file() else sorted(f for f in path.iterdir() if f.is_file())
+    return hashlib.sha256("\n".join(f"{f.name} {f.stat().st_size}" for f in files).encode()).hexdigest()
+
+
+@dataclass(frozen=True)
+class Segment:
+    """The triad's calls from one (re)start: built at ``start_s``, then ``update_rows`` of each input.
+
+    Attributes
+    ----------
+    start_s : float
+        Model time of the (re)start [s] (the triad's ``start_time_s``).
+    stamps_s : ndarray (N,)
+        Model times of the inputs it is advanced to [s], in order.
+    motions : MotionBlock
+        The motion each input holds from its stamp on.
+    """
+
+    start_s: float
+    stamps_s: np.ndarray
+    motions: MotionBlock
+
+    def blocks(self, size: int):
+        """Yield (stamps_s, MotionBlock) of consecutive inputs, ``size`` at a time."""
+        for at in range(0, len(self.stamps_s), size):
+            rows = slice(at, at + size)
+            yield self.stamps_s[rows], MotionBlock(*(getattr(self.motions, f.name)[rows] for f in MOTION_FIELDS))
+
+
+@dataclass(frozen=True)
+class ReplayInputs:
+    """A bag's input path once (module docstring): the segments and the rows' input counts."""
+
+    segments: tuple[Segment, ...]
+    inputs: int
+    rejected_inputs: int
+    resets: int
+
+
+class InputRecorder:
+    """Stands in for the fleet in the node's pipeline: keeps its calls, makes no readings.
+
+    ``update_rows`` refuses what ``GyroFleet.update_rows`` refuses (InputError: a stamp that
+    is not finite or before its time, a motion that is not a BaseMotion), so the pipeline
+    counts the same rejections.
+    """
+
+    def __init__(self, start_time_s: float) -> None:
+        self.start_s = float(start_time_s)
+        self.time_s = self.start_s
+        self.stamps: list[float] = []
+        self.motions: list[BaseMotion] = []
+
+    def update_rows(self, stamp_s: float, motion: BaseMotion) -> tuple[list, list, list]:
+        if not isinstance(motion, BaseMotion):
+            raise InputError("motion must be a BaseMotion")
+        stamp = float(stamp_s)
+        if not math.isfinite(stamp) or stamp < self.time_s - 1e-12:
+            raise InputError(f"stamp {stamp!r} is before the fleet time {self.time_s!r}")
+        self.stamps.append(stamp)
+        self.motions.append(motion)
+        self.time_s = max(stamp, self.time_s)
+        return [], [], []
+
+    def segment(self) -> Segment:
+        """Return the calls kept as a :class:`Segment`."""
+        return Segment(self.start_s, np.array(self.stamps, dtype=float), MotionBlock.from_motions(self.motions))
+
+
+def record_inputs(bag: str, topic: str, output_rate_hz: float) -> ReplayInputs:
+    """Run ``bag``'s input ``topic`` through the node's pipeline once; return what the triad gets."""
+    recorders: list[InputRecorder] = []
+
+    def make_recorder(start_time_s: float) -> InputRecorder:
+        recorders.append(InputRecorder(start_time_s))
+        return recorders[-1]
+    pipeline = pipeline_of(make_recorder, output_rate_hz)
+    tally = ReplayTally()
+    with bag_reader(bag) as reader:
+        source = ReplayInput.resolve(reader, Path(bag), topic)
+        for _, log_ns, data in messages(reader, source.connections, source.path):
+            tally.count_input(log_ns)
+            advance_input(source, pipeline, data, log_ns, tally)
+    rejected = sum(tally.rejected.values()) + sum(pipeline.estimator.counts.values())
+    return ReplayInputs(tuple(r.segment() for r in recorders if r.stamps), tally.inputs, rejected, pipeline.resets)
+
+
+@functools.lru_cache(maxsize=CACHED_INPUTS)
+def _cached_inputs(bag: str, identity: str, topic: str, output_rate_hz: float) -> ReplayInputs:
+    return record_inputs(bag, topic, output_rate_hz)
+
+
+def replay_input(bag: str, topic: str, output_rate_hz: float) -> ReplayInputs:
+    """Return :func:`record_inputs` of the bag, cached in this process by its path and identity."""
+    path = str(Path(bag).resolve())
+    return _cached_inputs(path, bag_identity(Path(path)), topic, float(output_rate_hz))
+
+
+__all__ = ["CACHED_INPUTS", "InputRecorder", "ReplayInputs", "Segment", "bag_identity", "record_inputs",
+           "replay_input"]
