@@ -5,12 +5,15 @@ Three parts, all in one run, on one recorded bag (the ``coning`` scenario, IMU m
 
 1. **single triad** (the baseline): ``bag replay`` of the nominal device (``replay_bag``:
    decode, pipeline, one ``GyroTriad``, the output bag written), and the same device as a
-   fleet of one through ``population replay``'s path (no bag written);
+   fleet of one through ``population replay``'s path, in blocks and per input (no bag written);
 2. **batched**: ``population replay`` of ``--devices`` sampled devices in this process
-   (``--workers 0``, one chunk = one ``GyroFleet``), then on a 1-worker and a 2-worker
-   ``distributed.LocalCluster`` (started before the clock, kernels warmed on each worker by a
-   small run first, then ``--devices`` devices in 2 chunks); the ratio to the single triad
-   and the 1 -> 2 worker scaling are printed;
+   (``--workers 0``, one chunk = one ``GyroFleet``), in blocks of inputs (the default) and per
+   input (the reference, ``block_inputs=0``), interleaved ``--repeat`` times, with their ratio;
+   the fixed tail every run has (its two PNGs, made in the client after the chunks); then on a
+   1-worker and a 2-worker ``distributed.LocalCluster`` (started before the clock, kernels
+   loaded and the bag's input recorded on each worker by a small run first), ``--devices``
+   devices in 2 and in 8 chunks; the ratio to the single triad and the 1 -> 2 worker scaling,
+   of the whole run and without the fixed tail, are printed;
 3. **batch-size curve** (``GyroFleet.update_rows`` alone, 1 kHz changing motion): CPU
    microseconds per device-step for fleets of D devices, for D copies of the nominal device
    (every step in the batched kernel) and for D sampled devices, the latter also through
@@ -27,6 +30,7 @@ Run: ``PYTHONPATH=$PWD .venv/bin/python benchmarks/bench_population.py [--quick]
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import tempfile
 import time
@@ -84,17 +88,48 @@ def _batch_curve(nominal, tolerances, calibration, sizes, steps) -> None:
         print(f"  {size:>4} " + " ".join(f"{v:16.1f}" for v in figures) + f"   {share:6.1%}")
 
 
+def _cluster(source, tolerances, nominal, calibration, n, duration, single, tail, root) -> float:
+    """Time 1- and 2-worker LocalClusters, in 2 chunks and in 8; print rates and scalings; return the best rate."""
+    from distributed import LocalCluster
+
+    from gyro_sim_ros.population.replay import replay_population
+    rates = {}
+    for workers in (1, 2):
+        with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                          silence_logs=40) as cluster:
+            address = cluster.scheduler_address
+            # kernels loaded and the bag's input recorded on every worker before the clock
+            replay_population(source, tolerances, nominal, 2 * workers, 1, root / f"warm{workers}",
+                              calibration=calibration, scheduler=address, chunk_size=1)
+            for chunks in (2, 8):
+                wall, _, _ = _timed(replay_population, source, tolerances, nominal, n, 1,
+                                    root / f"cluster{workers}-{chunks}", calibration=calibration,
+                                    scheduler=address, chunk_size=-(-n // chunks))
+                rates[workers, chunks] = (n * duration / wall, n * duration / max(wall - tail, 1e-9))
+                print(f"batched, {workers}-worker LocalCluster, {n} devices in {chunks} chunks: "
+                      f"{rates[workers, chunks][0]:7.2f} device-s/s (wall {wall:.2f} s; "
+                      f"{rates[workers, chunks][1]:.2f} without the tail): "
+                      f"{rates[workers, chunks][0] / single:.2f}x the single triad; {_load()}")
+    for chunks in (2, 8):
+        whole, compute = (rates[2, chunks][k] / rates[1, chunks][k] for k in (0, 1))
+        print(f"scaling 1 -> 2 workers, {chunks} chunks: {whole:.2f}x, {compute:.2f}x without the fixed tail "
+              f"(target >= 1.8x)")
+    return max(r[0] for r in rates.values())
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--devices", type=int, default=32, help="devices of the batched runs (default 32)")
     parser.add_argument("--duration", type=float, default=2.0, help="bag length [s] (default 2)")
     parser.add_argument("--quick", action="store_true", help="8 devices, a 1 s bag, no cluster, short curve")
     parser.add_argument("--no-cluster", action="store_true", help="skip the LocalCluster runs")
+    parser.add_argument("--repeat", type=int, default=1, help="interleaved repeats of blocks / per input (default 1)")
     args = parser.parse_args()
     if args.quick:
         args.devices, args.duration, args.no_cluster = 8, 1.0, True
     from gyro_sim_ros import bag
-    from gyro_sim_ros.population.replay import ReplayJob, replay_population, replay_rows
+    from gyro_sim_ros.population.replay import BLOCK_INPUTS, ReplayJob, replay_population, replay_rows
+    from gyro_sim_ros.population.replay_plots import plot_replay
     from gyro_sim_ros.population.tolerances import load_tolerances
     from gyro_sim_ros.sensor import SensorConfig, calibrate
     nominal = SensorConfig.preset("table3")
@@ -111,34 +146,31 @@ def main() -> None:
         print(f"single triad, bag replay (writes its bag): {single:7.2f} device-s/s (wall {wall:.2f} s, "
               f"cpu {cpu:.2f} s)")
         job = ReplayJob(str(source), "/base_motion", tolerances, nominal, calibration, 1)
-        wall, cpu, _ = _timed(replay_rows, job, range(1))
-        print(f"single device, population path (fleet of 1): {args.duration / wall:7.2f} device-s/s")
+        reference = dataclasses.replace(job, block_inputs=0)
+        for label, one in (("in blocks", job), ("per input", reference)):
+            wall, cpu, _ = _timed(replay_rows, one, range(1))
+            print(f"single device, population path {label} (fleet of 1): {args.duration / wall:7.2f} device-s/s")
         n = args.devices
-        wall, cpu, _ = _timed(replay_population, source, tolerances, nominal, n, 1, root / "one",
-                              calibration=calibration, chunk_size=n)
-        batched = n * args.duration / wall
-        print(f"batched, one process, {n} devices in one fleet: {batched:7.2f} device-s/s (wall {wall:.2f} s, "
-              f"cpu {cpu:.2f} s): {batched / single:.2f}x the single triad; {_load()}")
+        rates = {}
+        for repeat in range(args.repeat):               # interleaved: the same load on both
+            for label, block_inputs in (("blocks", BLOCK_INPUTS), ("per input", 0)):
+                wall, cpu, rows = _timed(replay_population, source, tolerances, nominal, n, 1,
+                                         root / f"one-{label}-{repeat}", calibration=calibration, chunk_size=n,
+                                         block_inputs=block_inputs)
+                rates.setdefault(label, []).append(n * args.duration / wall)
+                print(f"batched, one process, {n} devices in one fleet, {label}: {rates[label][-1]:7.2f} device-s/s "
+                      f"(wall {wall:.2f} s, cpu {cpu:.2f} s): {rates[label][-1] / single:.2f}x the single triad; "
+                      f"{_load()}")
+        batched = float(np.median(rates["blocks"]))
+        print(f"blocks against per input (median of {args.repeat}): "
+              f"{batched / float(np.median(rates['per input'])):.2f}x")
+        (root / "tail").mkdir()
+        tail, _, _ = _timed(plot_replay, rows, root / "tail", "tail")
+        print(f"fixed tail of every run (the two PNGs; not parallel): {tail:.2f} s")
+        best = batched
         if not args.no_cluster:
-            rates = {}
-            from distributed import LocalCluster
-            for workers in (1, 2):
-                with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                                  silence_logs=40) as cluster:
-                    address = cluster.scheduler_address
-                    replay_population(source, tolerances, nominal, 2 * workers, 1, root / f"warm{workers}",
-                                      calibration=calibration, scheduler=address, chunk_size=1)
-                    wall, _, _ = _timed(replay_population, source, tolerances, nominal, n, 1,
-                                        root / f"cluster{workers}", calibration=calibration, scheduler=address,
-                                        chunk_size=(n + 1) // 2)
-                    rates[workers] = n * args.duration / wall
-                    print(f"batched, {workers}-worker LocalCluster, {n} devices in 2 chunks: {rates[workers]:7.2f} "
-                          f"device-s/s (wall {wall:.2f} s): {rates[workers] / single:.2f}x the single triad; "
-                          f"{_load()}")
-            print(f"scaling 1 -> 2 workers: {rates[2] / rates[1]:.2f}x (target >= 1.8x)")
-            best = max(rates[2], batched)
-        else:
-            best = batched
+            best = max(best, _cluster(source, tolerances, nominal, calibration, n, args.duration, single, tail,
+                                      root))
         print(f"target ~170 device-s/s: {'met' if best >= 170 else 'NOT met'} ({best:.1f}); 10 000 devices x 60 s "
               f"would take {10000 * 60 / best / 3600:.1f} h at this rate")
         sizes = (1, 4, 16) if args.quick else (1, 2, 4, 8, 16, 32, 64)

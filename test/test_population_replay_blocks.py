@@ -121,3 +121,34 @@ def test_a_negative_block_size_is_refused(tmp_path, eventful, nominal, calibrati
     with pytest.raises(InputError, match="block_inputs"):
         replay_population(eventful, tolerances, nominal, 1, 1, tmp_path / "out", topic=TOPIC,
                           calibration=calibration, block_inputs=-1)
+
+
+def test_the_statistics_do_not_depend_on_how_the_readings_arrive():
+    from gyro_sim_ros.population.replay_stats import GROUP_READINGS, ErrorStatistics
+    from gyro_sim_ros.sensor.fleet import RATE_FIELD, READY_FLAG, TRUE_RATE_FIELD
+    rng = np.random.default_rng(3)
+    devices, readings = 3, 2 * GROUP_READINGS + 357
+    stamps = 1.0 + 1e-3 * np.arange(1, readings + 1)
+    floats = rng.normal(size=(devices, readings, 6, 3))
+    flags = np.ones((devices, readings, 3, 3), dtype=bool)
+    flags[:, :, 1:] = False
+    flags[1, :400, READY_FLAG, 2] = False                 # device 1 locks at reading 400
+    one_by_one, in_blocks = ErrorStatistics(devices, 1.0), ErrorStatistics(devices, 1.0)
+    for k in range(readings):
+        one_by_one.add(stamps[k:k + 1], floats[:, k:k + 1], flags[:, k:k + 1])
+    cuts = [0, *sorted(rng.choice(np.arange(1, readings), 40, replace=False).tolist()), readings]
+    for lo, hi in zip(cuts[:-1], cuts[1:], strict=True):
+        in_blocks.add(stamps[lo:hi], floats[:, lo:hi], flags[:, lo:hi])
+    rows = one_by_one.rows()
+    assert repr(rows) == repr(in_blocks.rows())
+    assert rows[1]["locked_readings"] == readings - 400
+    assert rows[1]["lock_time_s"] == pytest.approx(stamps[400] - 1.0, abs=1e-12)
+    for d, row in enumerate(rows):
+        used = slice(400, None) if d == 1 else slice(None)
+        e = floats[d, used, RATE_FIELD] - floats[d, used, TRUE_RATE_FIELD]
+        t = floats[d, used, TRUE_RATE_FIELD]
+        for k, axis in enumerate("xyz"):
+            assert row[f"bias_{axis}_rad_s"] == pytest.approx(e[:, k].mean(), rel=1e-12, abs=1e-15)
+            assert row[f"rms_{axis}_rad_s"] == pytest.approx(np.sqrt(np.mean(e[:, k] ** 2)), rel=1e-12)
+            slope = np.cov(t[:, k], e[:, k], bias=True)[0, 1] / np.var(t[:, k])
+            assert row[f"sf_error_{axis}_ppm"] == pytest.approx(slope * 1e6, rel=1e-9)

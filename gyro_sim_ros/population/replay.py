@@ -128,7 +128,8 @@ def _replay_blocks(job: ReplayJob, devices: list[ReplayDevice]) -> tuple[ErrorSt
     for segment in inputs.segments:
         fleet = _fleet(job, devices, segment.start_s)
         for stamps_s, motions in segment.blocks(job.block_inputs):
-            statistics.add_inputs(*fleet.update_block(stamps_s, motions))
+            stamps, floats, flags, _ = fleet.update_block(stamps_s, motions)
+            statistics.add(stamps, floats, flags)
     return statistics, {"inputs": inputs.inputs, "rejected_inputs": inputs.rejected_inputs,
                         "resets": inputs.resets}
 

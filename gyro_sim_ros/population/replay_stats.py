@@ -12,10 +12,13 @@ input the triad held, as ``bag replay``'s summary compares):
   rate), k = cov(t, e) / var(t), in ppm; NaN when the axis' true rate does not vary
   (std(t) < ``SF_MIN_STD_RAD_S``: a bias cannot be told from a scale error then).
 
-Means, second moments and the co-moment are combined block by block with Chan et al.'s
-pairwise update (no sum of squares of large numbers). Every operation is along the reading
-axis of one device's rows, so a device's figures do not depend on which other devices share
-its fleet (the replay table is the same whatever the chunking).
+Means, second moments and the co-moment are combined group by group with Chan et al.'s
+pairwise update (no sum of squares of large numbers), a group being :data:`GROUP_READINGS`
+consecutive readings counted from the first (the last group shorter): the groups do not
+depend on how the readings arrive (input by input, or in blocks of inputs), so neither do the
+sums. Every operation is along the reading axis of one device's rows, so a device's figures
+do not depend on which other devices share its fleet (the replay table is the same whatever
+the chunking).
 """
 
 from __future__ import annotations
@@ -27,6 +30,8 @@ import numpy as np
 from gyro_sim_ros.sensor.fleet import RATE_FIELD, READY_FLAG, SATURATED_FLAG, TRUE_RATE_FIELD
 
 AXES = ("x", "y", "z")
+GROUP_READINGS = 1000
+"""Readings per Chan update (1 s at 1 kHz; ~D x 0.2 MB buffered)."""
 SF_MIN_STD_RAD_S = 1e-3
 """Least true-rate standard deviation on an axis for its scale-factor error [rad/s]."""
 
@@ -44,18 +49,46 @@ class ErrorStatistics:
         self.mean_e, self.mean_t = np.zeros(shape), np.zeros(shape)
         self.m2_e, self.m2_t, self.c_te = np.zeros(shape), np.zeros(shape), np.zeros(shape)
         self.max_abs = np.zeros(shape)
+        self._pending: list[tuple] = []
+        self._pending_readings = 0
 
-    def add(self, stamps: list, floats: np.ndarray, flags: np.ndarray) -> None:
-        """Take one block of readings: floats (D, R, 6, 3), flags (D, R, 3, 3) (``GyroFleet.update_rows``)."""
-        if not stamps:
+    def add(self, stamps, floats: np.ndarray, flags: np.ndarray) -> None:
+        """Take R consecutive readings: stamps (R,) [s], floats (D, R, 6, 3), flags (D, R, 3, 3).
+
+        As ``GyroFleet.update_rows`` or ``update_block`` return them; kept until a group of
+        :data:`GROUP_READINGS` is complete (module docstring).
+        """
+        if len(stamps) == 0:
             return
+        self._pending.append((np.asarray(stamps, dtype=float), np.asarray(floats, dtype=float),
+                              np.asarray(flags, dtype=bool)))
+        self._pending_readings += len(stamps)
+        if self._pending_readings >= GROUP_READINGS:
+            self._combine_pending(last=False)
+
+    def _combine_pending(self, last: bool) -> None:
+        """Combine the complete groups of the readings kept (and, if ``last``, the rest)."""
+        if not self._pending:
+            return
+        stamps = np.concatenate([p[0] for p in self._pending])
+        floats = np.concatenate([p[1] for p in self._pending], axis=1)
+        flags = np.concatenate([p[2] for p in self._pending], axis=1)
+        end = stamps.size if last else stamps.size // GROUP_READINGS * GROUP_READINGS
+        for at in range(0, end, GROUP_READINGS):
+            group = slice(at, min(at + GROUP_READINGS, end))
+            self._combine(stamps[group], np.ascontiguousarray(floats[:, group]), np.ascontiguousarray(flags[:, group]))
+        self._pending = [(stamps[end:], floats[:, end:], flags[:, end:])] if end < stamps.size else []
+        self._pending_readings = stamps.size - end
+
+    def _combine(self, stamps: np.ndarray, floats: np.ndarray, flags: np.ndarray) -> None:
+        """Take one group of readings into the moments (Chan et al.)."""
         self.readings += len(stamps)
         self.saturated += flags[:, :, SATURATED_FLAG].any(axis=2).sum(axis=1)
         rate, true = floats[:, :, RATE_FIELD], floats[:, :, TRUE_RATE_FIELD]       # (D, R, 3)
         use = flags[:, :, READY_FLAG].all(axis=2) & np.isfinite(floats).all(axis=(2, 3))   # (D, R)
         first = np.where(use.any(axis=1), use.argmax(axis=1), -1)
         new_lock = np.isnan(self.lock_s) & (first >= 0)
-        self.lock_s[new_lock] = np.asarray(stamps)[first[new_lock]] - self.start_s
+        self.lock_s[new_lock] = stamps[first[new_lock]] - self.start_s
         n_b = use.sum(axis=1)
         if not n_b.any():
             return
@@ -79,21 +112,9 @@ class ErrorStatistics:
         self.max_abs = np.maximum(self.max_abs, np.abs(e).max(axis=1))
         self.used += n_b
 
-    def add_inputs(self, stamps: np.ndarray, floats: np.ndarray, flags: np.ndarray, ends: np.ndarray) -> None:
-        """Take the readings of consecutive inputs (``GyroFleet.update_block``), input by input.
-
-        Input i made readings ``ends[i-1]:ends[i]``; each input's are one :meth:`add`, as when
-        the fleet is stepped input by input, so the sums (and the figures) are the same bit for bit.
-        """
-        stamps = stamps.tolist()
-        start = 0
-        for end in np.unique(ends).tolist():
-            if end > start:
-                self.add(stamps[start:end], floats[:, start:end], flags[:, start:end])
-                start = end
-
     def rows(self) -> list[dict]:
         """Per device: readings, locked readings, lock time, saturated readings, then per axis the figures."""
+        self._combine_pending(last=True)
         rows = []
         n = np.maximum(self.used, 1)[:, None].astype(float)
         rms = np.sqrt(self.m2_e / n + self.mean_e * self.mean_e)
