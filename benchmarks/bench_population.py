@@ -151,19 +151,21 @@ def main() -> None:
             wall, cpu, _ = _timed(replay_rows, one, range(1))
             print(f"single device, population path {label} (fleet of 1): {args.duration / wall:7.2f} device-s/s")
         n = args.devices
-        rates = {}
+        rates, cpus = {}, {}
         for repeat in range(args.repeat):               # interleaved: the same load on both
             for label, block_inputs in (("blocks", BLOCK_INPUTS), ("per input", 0)):
                 wall, cpu, rows = _timed(replay_population, source, tolerances, nominal, n, 1,
                                          root / f"one-{label}-{repeat}", calibration=calibration, chunk_size=n,
                                          block_inputs=block_inputs)
                 rates.setdefault(label, []).append(n * args.duration / wall)
+                cpus.setdefault(label, []).append(cpu)
                 print(f"batched, one process, {n} devices in one fleet, {label}: {rates[label][-1]:7.2f} device-s/s "
                       f"(wall {wall:.2f} s, cpu {cpu:.2f} s): {rates[label][-1] / single:.2f}x the single triad; "
                       f"{_load()}")
         batched = float(np.median(rates["blocks"]))
         print(f"blocks against per input (median of {args.repeat}): "
-              f"{batched / float(np.median(rates['per input'])):.2f}x")
+              f"{batched / float(np.median(rates['per input'])):.2f}x in wall time, "
+              f"{float(np.median(cpus['per input'])) / float(np.median(cpus['blocks'])):.2f}x in CPU time")
         (root / "tail").mkdir()
         tail, _, _ = _timed(plot_replay, rows, root / "tail", "tail")
         print(f"fixed tail of every run (the two PNGs; not parallel): {tail:.2f} s")
