@@ -82,7 +82,8 @@ def test_the_blocks_give_the_per_input_table_byte_for_byte(tmp_path, eventful, n
     assert rows[0]["resets"] == 1 and rows[0]["inputs"] == 752 and rows[0]["locked_readings"] > 0
 
 
-def test_the_recorder_refuses_what_the_fleet_refuses():
+def test_the_recorder_refuses_what_the_fleet_refuses(monkeypatch):
+    monkeypatch.setattr(replay_input_module, "STACKED_MOTIONS", 2)      # stacked, then one left over
     recorder = InputRecorder(1.0)
     motion = BaseMotion(angular_velocity=np.array([0.1, 0.0, 0.0]))
     assert recorder.update_rows(1.0, motion) == ([], [], [])
@@ -93,11 +94,13 @@ def test_the_recorder_refuses_what_the_fleet_refuses():
         recorder.update_rows(math.nan, motion)
     with pytest.raises(InputError, match="BaseMotion"):
         recorder.update_rows(1.002, None)
+    recorder.update_rows(1.002, BaseMotion(angular_velocity=np.array([0.0, 0.2, 0.0])))
     segment = recorder.segment()
-    assert segment.start_s == 1.0 and segment.stamps_s.tolist() == [1.0, 1.001]
-    blocks = list(segment.blocks(1))
-    assert [b[0].tolist() for b in blocks] == [[1.0], [1.001]]
-    assert blocks[1][1].angular_velocity.tolist() == [[0.1, 0.0, 0.0]]
+    assert segment.start_s == 1.0 and segment.stamps_s.tolist() == [1.0, 1.001, 1.002]
+    blocks = list(segment.blocks(2))
+    assert [b[0].tolist() for b in blocks] == [[1.0, 1.001], [1.002]]
+    assert blocks[0][1].angular_velocity.tolist() == [[0.1, 0.0, 0.0]] * 2
+    assert blocks[1][1].angular_velocity.tolist() == [[0.0, 0.2, 0.0]]
 
 
 def test_the_input_is_recorded_once_per_process_and_bag(tmp_path, monkeypatch, nominal):

@@ -36,6 +36,8 @@ from gyro_sim_ros.errors import InputError
 from gyro_sim_ros.physics.motion import BaseMotion, MotionBlock
 
 MOTION_FIELDS = dataclasses.fields(MotionBlock)
+STACKED_MOTIONS = 10_000
+"""The recorder stacks its motions into a MotionBlock every this many (~15 floats each, not ~1 kB objects)."""
 CACHED_INPUTS = 2
 """Bags (or topics) whose replay input a process keeps."""
 
@@ -102,6 +104,7 @@ class InputRecorder:
         self.time_s = self.start_s
         self.stamps: list[float] = []
         self.motions: list[BaseMotion] = []
+        self.stacked: list[MotionBlock] = []
 
     def update_rows(self, stamp_s: float, motion: BaseMotion) -> tuple[list, list, list]:
         if not isinstance(motion, BaseMotion):
@@ -111,12 +114,17 @@ class InputRecorder:
             raise InputError(f"stamp {stamp!r} is before the fleet time {self.time_s!r}")
         self.stamps.append(stamp)
         self.motions.append(motion)
+        if len(self.motions) == STACKED_MOTIONS:
+            self.stacked.append(MotionBlock.from_motions(self.motions))
+            self.motions = []
         self.time_s = max(stamp, self.time_s)
         return [], [], []
 
     def segment(self) -> Segment:
         """Return the calls kept as a :class:`Segment`."""
-        return Segment(self.start_s, np.array(self.stamps, dtype=float), MotionBlock.from_motions(self.motions))
+        blocks = [*self.stacked, MotionBlock.from_motions(self.motions)]
+        motions = MotionBlock(*(np.concatenate([getattr(b, f.name) for b in blocks]) for f in MOTION_FIELDS))
+        return Segment(self.start_s, np.array(self.stamps, dtype=float), motions)
 
 
 def record_inputs(bag: str, topic: str, output_rate_hz: float) -> ReplayInputs:
@@ -148,5 +156,5 @@ def replay_input(bag: str, topic: str, output_rate_hz: float) -> ReplayInputs:
     return _cached_inputs(path, bag_identity(Path(path)), topic, float(output_rate_hz))
 
 
-__all__ = ["CACHED_INPUTS", "InputRecorder", "ReplayInputs", "Segment", "bag_identity", "record_inputs",
-           "replay_input"]
+__all__ = ["CACHED_INPUTS", "STACKED_MOTIONS", "InputRecorder", "ReplayInputs", "Segment", "bag_identity",
+           "record_inputs", "replay_input"]
