@@ -169,6 +169,10 @@ def main() -> None:
         (root / "tail").mkdir()
         tail, _, _ = _timed(plot_replay, rows, root / "tail", "tail")
         print(f"fixed tail of every run (the two PNGs; not parallel): {tail:.2f} s")
+        for label, values in rates.items():
+            wall = n * args.duration / float(np.median(values))
+            print(f"batched, one process, {label}, without the tail: {n * args.duration / max(wall - tail, 1e-9):7.2f} "
+                  f"device-s/s")
         best = batched
         if not args.no_cluster:
             best = max(best, _cluster(source, tolerances, nominal, calibration, n, args.duration, single, tail,
