@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from gyro_sim_ros.motion_input.frames import STANDARD_GRAVITY_M_S2
 from gyro_sim_ros.physics.motion import BaseMotion
 from gyro_sim_ros.sensor import characterize as single
 from gyro_sim_ros.sensor import rig
@@ -47,8 +48,8 @@ def test_batched_step_tests_are_the_triads_cross_axis_and_g_bit_for_bit():
     steady, peak = record.steady_change(cal), record.peak_change(cal)
     np.testing.assert_array_equal(steady[:3].T, single.cross_axis(config, cal, settle_s=settle, warmup_s=warmup))
     g = single.g_sensitivity(config, cal, settle_s=settle, warmup_s=warmup)
-    np.testing.assert_array_equal(steady[3:].T / rig.G, g["steady_rad_s_per_m_s2"])
-    np.testing.assert_array_equal(peak[3:].T / rig.G, g["peak_rad_s_per_m_s2"])
+    np.testing.assert_array_equal(steady[3:].T / STANDARD_GRAVITY_M_S2, g["steady_rad_s_per_m_s2"])
+    np.testing.assert_array_equal(peak[3:].T / STANDARD_GRAVITY_M_S2, g["peak_rad_s_per_m_s2"])
     # and it measures the mounting: beam i's a1 tilted towards IMU axis j by the rotation vector
     off_diagonal = steady[:3].T - np.diag(np.diag(steady[:3].T))
     assert np.max(np.abs(off_diagonal)) > 5e-3

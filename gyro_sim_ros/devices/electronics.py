@@ -28,6 +28,7 @@ from gyro_sim_ros.devices.datasheet import Datasheet
 from gyro_sim_ros.devices.design import BeamDesign
 from gyro_sim_ros.devices.model import Mechanics
 from gyro_sim_ros.errors import ParameterError
+from gyro_sim_ros.motion_input.frames import STANDARD_GRAVITY_M_S2
 from gyro_sim_ros.sensor.config import DeviceConfig, DriveConfig, ElectronicsConfig, NoiseConfig, SensorConfig
 from gyro_sim_ros.sensor.rate_noise import rate_noise_transfers
 
@@ -36,7 +37,6 @@ SPLIT_OVER_BANDWIDTH = 3.0
 SPLIT_PEAK_POWER = 4.0           # +6 dB
 RANGE_OVER_SPLIT = 0.05
 STATIC_G = 16.0
-G = 9.80665
 SENSE_FULL_SCALE_MARGIN = 4.0
 DRIVE_FULL_SCALE_MARGIN = 2.5
 
@@ -58,7 +58,7 @@ def output_rate_hz(bandwidth_hz: float) -> float:
 def sense_full_scale_m(scale_factor_m_per_rad_s: float, range_deg_s: float, omega_sense_rad_s: float) -> float:
     """Sense ADC full scale [m] (module docstring)."""
     return (SENSE_FULL_SCALE_MARGIN * scale_factor_m_per_rad_s * math.radians(range_deg_s)
-            + STATIC_G * G / omega_sense_rad_s**2)
+            + STATIC_G * STANDARD_GRAVITY_M_S2 / omega_sense_rad_s**2)
 
 
 def sensor_config(mech: Mechanics, datasheet: Datasheet, noise: NoiseConfig,

@@ -29,7 +29,8 @@ from typing import Callable
 import numpy as np
 
 from gyro_sim_ros.devices.bias_floor import FLICKER_FLOOR, allan_relative_sigma, flat_point
-from gyro_sim_ros.devices.electronics import G, minus_3db_hz
+from gyro_sim_ros.devices.electronics import minus_3db_hz
+from gyro_sim_ros.motion_input.frames import STANDARD_GRAVITY_M_S2
 from gyro_sim_ros.sensor.calibration import Calibration, calibrate
 from gyro_sim_ros.sensor.characterize import allan, bandwidth, bias_model_series, g_sensitivity, settling_times
 from gyro_sim_ros.sensor.config import SensorConfig, rad_s_to_deg_h
@@ -128,7 +129,7 @@ def measure_figures(config: SensorConfig, seed: int = 0, record_s: float = 30.0,
     if g_sensitivity_check:
         steady = g_sensitivity(config, cal, settle_s=max(0.3, timing["sweep_settle_s"]),
                                warmup_s=timing["short_warmup_s"])["steady_rad_s_per_m_s2"]
-        g_value = math.degrees(float(np.max(np.abs(steady)))) * G
+        g_value = math.degrees(float(np.max(np.abs(steady)))) * STANDARD_GRAVITY_M_S2
         step("g-sensitivity")
     return MeasuredFigures(
         seed=int(seed), record_s=float(record_s), arw_deg_sqrt_h=float(record["arw_deg_sqrt_h"]),

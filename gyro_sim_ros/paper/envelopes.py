@@ -23,8 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from gyro_sim_ros.errors import InputError
-
-G = 9.80665
+from gyro_sim_ros.motion_input.frames import STANDARD_GRAVITY_M_S2
 
 
 @dataclass(frozen=True)
@@ -39,7 +38,7 @@ class Envelope:
     axial_speed_m_s: float             # V1
     transverse_speed_m_s: float        # V3
     acceleration_m_s2: float           # dV2/dt (lateral)
-    gravity_m_s2: float = G
+    gravity_m_s2: float = STANDARD_GRAVITY_M_S2
     lever_arm_m: float = 0.01
 
     def __post_init__(self) -> None:
@@ -52,9 +51,9 @@ class Envelope:
 
 ENVELOPES = {
     "automotive": Envelope("automotive", "passenger car, yaw gyro (a3 forward)", 1.0, 0.5, 5.0, 1.0, 50.0, 10.0,
-                           G, 0.01),
+                           STANDARD_GRAVITY_M_S2, 0.01),
     "aerospace": Envelope("aerospace", "manoeuvring aircraft, roll gyro (a1 forward)", 3.0, 1.0, 20.0, 250.0, 10.0,
-                          50.0, G, 0.05),
+                          50.0, STANDARD_GRAVITY_M_S2, 0.05),
 }
 
 

@@ -25,7 +25,7 @@ it); an input that is exactly zero throughout gets no note. The sensor figures a
 :meth:`CrossAxisFigures.of_sensor` derives them from the model (the small-signal group delay;
 the noise-free triad's g and V x omega step tests, ``gyro-sim characterize``'s settings).
 ``python -m gyro_sim_ros.paper.scenario_cross_axis NAME|PATH`` prints a scenario's
-``cross_axis:`` block (docs/SCENARIOS.md); test/test_scenarios_cross_axis.py checks every
+``cross_axis:`` block (docs/SCENARIOS.md); test/test_scenario_cross_axis.py checks every
 shipped file against it.
 """
 
@@ -41,9 +41,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from gyro_sim_ros.errors import InputError
+from gyro_sim_ros.motion_input.frames import STANDARD_GRAVITY_M_S2
 from gyro_sim_ros.scenarios import Scenario, get_scenario, iter_scenario
 
-G = 9.80665
 PEAK_RATE_HZ = 2000.0
 """Sample rate of the peak search [Hz]."""
 PEAK_WINDOW_S = 60.0
@@ -99,9 +99,11 @@ class CrossAxisFigures:
         gs = g_sensitivity(config, cal, settle_s=0.3, warmup_s=warmup_s)
         vw = v_cross_omega(config, cal, settle_s=0.3)
         per_m_s2 = max(abs(case["rate_error_rad_s"] / case["specific_force_a2_m_s2"]) for case in vw.values())
+        steady = float(np.max(np.abs(gs["steady_rad_s_per_m_s2"])))
+        peak = float(np.max(gs["peak_rad_s_per_m_s2"]))
         return cls(group_delay_s=SmallSignal(OperatingPoint.from_sensor(config)).group_delay_s(),
-                   g_sensitivity_deg_s_per_g=float(np.max(np.abs(gs["steady_rad_s_per_m_s2"]))) * G * DEG,
-                   g_step_peak_deg_s_per_g=float(np.max(gs["peak_rad_s_per_m_s2"])) * G * DEG,
+                   g_sensitivity_deg_s_per_g=steady * STANDARD_GRAVITY_M_S2 * DEG,
+                   g_step_peak_deg_s_per_g=peak * STANDARD_GRAVITY_M_S2 * DEG,
                    v_cross_omega_deg_s_per_m_s2=per_m_s2 * DEG)
 
     def errors_deg_s(self, term: str, peak: float) -> tuple[float, ...]:
@@ -111,9 +113,10 @@ class CrossAxisFigures:
         if term == "omega_x_V":
             return (self.v_cross_omega_deg_s_per_m_s2 * peak,)
         if term == "g":
-            return (self.g_sensitivity_deg_s_per_g * peak / G,)
+            return (self.g_sensitivity_deg_s_per_g * peak / STANDARD_GRAVITY_M_S2,)
         if term == "V_dot":
-            return (self.g_sensitivity_deg_s_per_g * peak / G, self.g_step_peak_deg_s_per_g * peak / G)
+            return (self.g_sensitivity_deg_s_per_g * peak / STANDARD_GRAVITY_M_S2,
+                    self.g_step_peak_deg_s_per_g * peak / STANDARD_GRAVITY_M_S2)
         raise ValueError(f"unknown cross-axis term {term!r}; one of {TERMS}")
 
 
@@ -150,6 +153,7 @@ def note_text(gyro_axis: str, term: str, peak: float, figures: CrossAxisFigures)
     a2 = sense_axis(gyro_axis)
     errors = figures.errors_deg_s(term, peak)
     gs = _sci(figures.g_sensitivity_deg_s_per_g)
+    peak_g = peak / STANDARD_GRAVITY_M_S2
     if term == "omega_dot":
         return (f"d omega_{gyro_axis}/dt up to {peak:.3g} rad/s^2 on its own axis: the output lags by the group "
                 f"delay tau_g = {figures.group_delay_s * 1e3:.3g} ms, an error of up to tau_g |d omega/dt| = "
@@ -160,9 +164,9 @@ def note_text(gyro_axis: str, term: str, peak: float, figures: CrossAxisFigures)
                 f"({_sci(figures.v_cross_omega_deg_s_per_m_s2)} deg/s per m/s^2, the worse V x omega figure "
                 f"of docs/SENSOR.md)")
     if term == "g":
-        return (f"gravity along its a2 axis ({a2}) up to {peak:.3g} m/s^2 = {peak / G:.3g} g: {errors[0]:.2g} "
+        return (f"gravity along its a2 axis ({a2}) up to {peak:.3g} m/s^2 = {peak_g:.3g} g: {errors[0]:.2g} "
                 f"deg/s at {gs} deg/s/g")
-    return (f"dV_{a2}/dt (its a2 axis) up to {peak:.3g} m/s^2 = {peak / G:.3g} g: steady g-sensitivity {gs} "
+    return (f"dV_{a2}/dt (its a2 axis) up to {peak:.3g} m/s^2 = {peak_g:.3g} g: steady g-sensitivity {gs} "
             f"deg/s/g gives {errors[0]:.2g} deg/s (a step would ring up to "
             f"{figures.g_step_peak_deg_s_per_g:.3g} deg/s/g, {errors[1]:.3g} deg/s; these smooth onsets "
             f"excite far less)")

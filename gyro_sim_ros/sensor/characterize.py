@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gyro_sim_ros.motion_input.frames import STANDARD_GRAVITY_M_S2
 from gyro_sim_ros.physics.motion import BaseMotion
 from gyro_sim_ros.sensor.bias import gauss_markov_sigma_rad_s
 from gyro_sim_ros.sensor.calibration import Calibration, calibrate, lock_drive
@@ -19,8 +20,6 @@ from gyro_sim_ros.sensor.chain import SensorChain
 from gyro_sim_ros.sensor.config import NoiseConfig, SensorConfig, rad_s_to_deg_h, rad_sqrt_s_to_arw
 from gyro_sim_ros.sensor.rate_noise import rate_noise_correlation_time_s
 from gyro_sim_ros.sensor.triad import GyroTriad
-
-G = 9.80665
 
 
 def bandwidth(config: SensorConfig, cal: Calibration, freqs_hz=None, amplitude_rad_s: float = 0.5,
@@ -160,10 +159,10 @@ def g_sensitivity(config: SensorConfig, cal: Calibration, settle_s: float = 0.3,
     for j in range(3):
         triad, base = _settled_triad(quiet, cal, backend, warmup_s)
         acc = np.zeros(3)
-        acc[j] = G
+        acc[j] = STANDARD_GRAVITY_M_S2
         rates = np.array([o.rate_rad_s for o in triad.hold(BaseMotion(acceleration=acc), settle_s + 0.05)])
-        steady[:, j] = (rates[-50:].mean(axis=0) - base) / G
-        peak[:, j] = np.max(np.abs(rates - base), axis=0) / G
+        steady[:, j] = (rates[-50:].mean(axis=0) - base) / STANDARD_GRAVITY_M_S2
+        peak[:, j] = np.max(np.abs(rates - base), axis=0) / STANDARD_GRAVITY_M_S2
     return {"steady_rad_s_per_m_s2": steady, "peak_rad_s_per_m_s2": peak}
 
 
@@ -242,6 +241,7 @@ def characterize(preset: str = "table3", out_dir: str | Path = "out/sensor", see
     t_update = al["triad"].counters["updates"]
     diag = np.diag(xaxis)
     cross = (xaxis - np.diag(diag)) / diag[None, :] * 100
+    per_g_deg = STANDARD_GRAVITY_M_S2 * 180 / math.pi  # [rad/s per m/s^2] -> [deg/s per g]
     rows = [
         ("drive frequency (locked)", f"{cal.drive_frequency_rad_s / (2 * math.pi):.2f}", "Hz"),
         ("sense - drive split", f"{config.device.frequency_split_hz:.1f}", "Hz"),
@@ -263,9 +263,9 @@ def characterize(preset: str = "table3", out_dir: str | Path = "out/sensor", see
         ("bias instability (bias model, Allan)", f"{bias['bias_instability_deg_h']:.2f}", "deg/h"),
         ("bias instability configured", f"{config.noise.bias_instability_deg_h:.2f}", "deg/h"),
         ("max cross-axis sensitivity", f"{np.max(np.abs(cross)):.2e}", "%"),
-        ("g-sensitivity steady (max)", f"{np.max(np.abs(gs['steady_rad_s_per_m_s2'])) * G * 180 / math.pi:.2e}",
+        ("g-sensitivity steady (max)", f"{np.max(np.abs(gs['steady_rad_s_per_m_s2'])) * per_g_deg:.2e}",
          "deg/s/g"),
-        ("g-sensitivity transient peak (max)", f"{np.max(gs['peak_rad_s_per_m_s2']) * G * 180 / math.pi:.2e}",
+        ("g-sensitivity transient peak (max)", f"{np.max(gs['peak_rad_s_per_m_s2']) * per_g_deg:.2e}",
          "deg/s/g"),
     ]
     for name, r in vw.items():

@@ -21,12 +21,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gyro_sim_ros.motion_input.frames import STANDARD_GRAVITY_M_S2
 from gyro_sim_ros.physics.motion import BaseMotion
 from gyro_sim_ros.sensor.calibration import Calibration, lock_drive
 from gyro_sim_ros.sensor.chain import SensorChain
 from gyro_sim_ros.sensor.config import NoiseConfig, SensorConfig
 
-G = 9.80665
 SWEEP_FREQUENCIES_HZ = (2.0, 10.0, 30.0, 60.0, 90.0, 120.0, 150.0, 200.0, 300.0)
 """The default sine-sweep frequencies of :func:`characterize.bandwidth` [Hz]."""
 
@@ -201,8 +201,8 @@ def rate_motions(rate_rad_s: float = 1.0) -> list[BaseMotion]:
 
 def gravity_motions() -> list[BaseMotion]:
     """Return the g-sensitivity cases: 1 g of acceleration along IMU x, y, z."""
-    return [BaseMotion(acceleration=G * np.eye(3)[j]) for j in range(3)]
+    return [BaseMotion(acceleration=STANDARD_GRAVITY_M_S2 * np.eye(3)[j]) for j in range(3)]
 
 
 __all__ = ["SWEEP_FREQUENCIES_HZ", "SweepRecord", "StepRecord", "sweep", "step_tests", "beam_inputs",
-           "rate_motions", "gravity_motions", "sine_fit", "crossing_3db_hz", "G"]
+           "rate_motions", "gravity_motions", "sine_fit", "crossing_3db_hz"]
