@@ -179,6 +179,41 @@ def test_interrupted_recording_finalizes_its_bag(tmp_path, signum):
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_interrupted_replay_finalizes_its_bag(tmp_path, signum):
+    source = bag.record_scenario("coning", tmp_path / "in", duration_s=300.0)
+    out = tmp_path / "out"
+    exe = Path(sys.executable).with_name("gyro-sim")
+    proc = subprocess.Popen([str(exe), "bag", "replay", str(source), "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        _wait_for_chunks(proc, out, 2)
+        proc.send_signal(signum)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and f"bag {str(out)!r} finalized" in err
+    info = yaml.safe_load((out / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    messages = _intact_messages(out)             # rosbags reads it whole: it is finished
+    counts = {}
+    for topic, _, _ in messages:
+        counts[topic] = counts.get(topic, 0) + 1
+    assert counts == {t["topic_metadata"]["name"]: t["message_count"]
+                      for t in info["topics_with_message_count"]}
+    assert len(messages) == info["message_count"]
+    stamps = [ns for _, ns, _ in messages]
+    assert info["duration"]["nanoseconds"] == max(stamps) - min(stamps)
+    # stopped part-way, between two inputs: every input copied has its reading (the first
+    # only sets the model time origin), every reading its three Vector3 topics
+    inputs = counts["/base_motion"]
+    assert 2 < inputs < 300 * 1000
+    assert counts["/gyro/true_rate"] == counts["/gyro/in_phase"] == counts["/gyro/quadrature"] == inputs - 1
+    assert 0 < counts["/imu/data_raw"] <= inputs - 1
+
+
+@pytest.mark.slow
 def test_killed_recording_leaves_every_complete_chunk_recoverable(tmp_path):
     out = tmp_path / "rec"
     proc = _start_recording(out)

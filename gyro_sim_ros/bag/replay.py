@@ -35,6 +35,7 @@ is passed in.
 from __future__ import annotations
 
 import warnings
+from contextlib import nullcontext
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
@@ -54,6 +55,7 @@ from gyro_sim_ros.bag._rosbag2 import (
     typestore,
 )
 from gyro_sim_ros.bag.batched_writes import BatchedWriter
+from gyro_sim_ros.bag.interrupts import deferred_interrupts
 from gyro_sim_ros.bag.mcap_storage import DEFAULT_COMPRESSION
 from gyro_sim_ros.bag.summary import CONVERSION_ERROR, PROCESSING_ERROR, ReplaySummary, ReplayTally
 from gyro_sim_ros.bag.topics import (
@@ -284,8 +286,11 @@ def replay_bag(in_dir: object, out_dir: object, topic: str | None = None,
     copy_others : bool
         Also copy every other topic of the input (e.g. the scenario truth) through.
     finalize_on_interrupt : bool
-        On Ctrl-C / SIGTERM keep the output written so far (finalized), instead of
-        removing it; the interrupt is re-raised either way.
+        On Ctrl-C / SIGTERM keep the output written so far, finalized (what ``gyro-sim bag
+        replay`` asks for): the signals are noted and raised between two batches of whole
+        samples (:mod:`gyro_sim_ros.bag.interrupts`), so the bag ends after an input's
+        readings and its metadata counts what it holds. Default: the output is removed. The
+        interrupt is re-raised either way.
 
     Returns
     -------
@@ -309,28 +314,14 @@ def replay_bag(in_dir: object, out_dir: object, topic: str | None = None,
         if calibration is None:     # after the input checks: it takes a few seconds
             calibration = calibrate(config)
         stream = messages(reader, source.connections + source.others, source.path)
-        return replay_messages(source, stream, out_path, config, calibration, int(seed),
-                               progress, compression, finalize_on_interrupt,
-                               recovery_of(reader))
-
-
-def replay_messages(source: ReplayInput, stream, out_path: Path, config, calibration,
-                    seed: int, progress: Callable[[int, int], None] | None = None,
-                    compression: str = DEFAULT_COMPRESSION,
-                    finalize_on_interrupt: bool = False, recovery=None) -> ReplaySummary:
-    """Replay ``stream`` (connection, log time [ns], CDR bytes) of ``source`` into ``out_path``.
-
-    The part of :func:`replay_bag` after the input is open; ``out_path`` comes from
-    ``prepare_out_dir``, ``calibration`` is that of ``config``. ``recovery`` (of a
-    truncated input) goes into the summary.
-    """
-    pipeline = node_pipeline(config, calibration, seed)
-    variance = published_variance(pipeline)
-    with bag_writer(out_path, source.storage, compression, finalize_on_interrupt) as writer:
-        sink = ReplayOutput.open(writer, source, variance)
-        tally = _run(stream, source, sink, pipeline, progress)
-    return tally.summary(str(source.path), str(out_path), source.topic, source.msgtype,
-                         pipeline, variance, recovery)
+        pipeline = node_pipeline(config, calibration, int(seed))
+        variance = published_variance(pipeline)
+        interrupts = deferred_interrupts() if finalize_on_interrupt else nullcontext()
+        with interrupts, bag_writer(out_path, source.storage, compression, finalize_on_interrupt) as writer:
+            sink = ReplayOutput.open(writer, source, variance)
+            tally = _run(stream, source, sink, pipeline, progress)
+        return tally.summary(str(source.path), str(out_path), source.topic, source.msgtype,
+                             pipeline, variance, recovery_of(reader))
 
 
 def check_compression(name: str) -> None:
@@ -430,6 +421,6 @@ def write_reading(sink: ReplayOutput, tally: ReplayTally, log_ns: int, stamp_ns:
         tally.unlocked += 1
 
 
-__all__ = ["INPUT_TYPES", "replay_bag", "replay_messages", "ReplayInput", "check_compression",
+__all__ = ["INPUT_TYPES", "replay_bag", "ReplayInput", "check_compression",
            "check_replay_args", "node_default", "node_pipeline", "pipeline_of", "advance_input",
            "ReplayOutput", "published_variance", "write_reading", "decode_input", "push_input"]

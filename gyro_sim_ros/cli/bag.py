@@ -2,8 +2,8 @@
 
 Each command is a ``_register_<action>`` called from :func:`register`, its handler
 importing its module of :mod:`gyro_sim_ros.bag` (or, for the live publisher, of
-:mod:`gyro_sim_ros.ros`) when it runs. Ctrl-C and SIGTERM during ``bag record`` finalize
-the bag written so far; the command exits 130 saying so.
+:mod:`gyro_sim_ros.ros`) when it runs. Ctrl-C and SIGTERM during ``bag record`` or ``bag
+replay`` finalize the bag written so far; the command exits 130 saying so.
 """
 
 from __future__ import annotations
@@ -60,10 +60,14 @@ def cmd_bag_replay(args: argparse.Namespace) -> int:
     if args.plot:
         check_plot_suffix(args.plot, "--plot")      # before the replay, not after it
     device = device_of(args)
-    with progress_bar("replay", "msg") as update:
-        summary = replay_bag(args.bag, args.out, topic=args.topic, preset=args.preset,
-                             seed=args.seed, progress=update, compression=args.compression,
-                             strict=args.strict, config=None if device is None else device.sensor)
+    try:
+        with progress_bar("replay", "msg") as update:
+            summary = replay_bag(args.bag, args.out, topic=args.topic, preset=args.preset,
+                                 seed=args.seed, progress=update, compression=args.compression,
+                                 strict=args.strict, config=None if device is None else device.sensor,
+                                 finalize_on_interrupt=True)
+    except KeyboardInterrupt:
+        return _interrupted(args.out)
     _print_summary(summary)
     if args.plot:
         print(f"plot:       {plot_replay(args.out, args.plot)}")
@@ -136,7 +140,8 @@ def _register_replay(actions: argparse._SubParsersAction) -> None:
                                          "is locked), /gyro/true_rate, /gyro/in_phase, "
                                          "/gyro/quadrature. Calibrates the device first (a few "
                                          "seconds). A truncated MCAP (a killed recorder) is "
-                                         "replayed up to its last complete chunk.")
+                                         "replayed up to its last complete chunk. Ctrl-C / "
+                                         "SIGTERM finalize the bag so far.")
     rep.add_argument("bag", help="input rosbag2 folder (mcap or sqlite3), or a .mcap file")
     rep.add_argument("--out", required=True, help="output bag folder to create (new or empty)")
     rep.add_argument("--topic", default=None,
