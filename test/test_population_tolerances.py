@@ -1,6 +1,8 @@
 """Tolerance files: the default set re-derived from its process figures, and every validation error."""
 
+import dataclasses
 import math
+import re
 
 import numpy as np
 import pytest
@@ -8,7 +10,14 @@ import yaml
 
 from gyro_sim_ros.errors import InputError
 from gyro_sim_ros.physics.parameters import TABLE3
-from gyro_sim_ros.population.tolerances import load_tolerances, parse_tolerances, tolerance_dir
+from gyro_sim_ros.population.tolerances import (
+    MAX_RELATIVE,
+    absolute_bound,
+    load_tolerances,
+    parse_tolerances,
+    tolerance_dir,
+)
+from gyro_sim_ros.sensor.config import SensorConfig
 
 DEFAULT = "surface_micromachined"
 BEAM = "device.beam."
@@ -128,3 +137,46 @@ def test_file_errors_name_the_file(tmp_path):
     wrong.write_text("parameters: {device.beam.length_m: {distribution: normal}}\n")
     with pytest.raises(InputError, match=f"{wrong}.*exactly one"):
         load_tolerances(wrong)
+
+
+@pytest.mark.parametrize("path, width, message", [
+    ("mounting.misalignment_rad", 10.0, r"absolute width 10 > 0\.05 \(a misalignment is a small rotation"),
+    (BEAM + "length_m", 1e-3, r"absolute width 0\.001 > 8e-05 \(0\.2 x the nominal 0\.0004"),
+    ("noise.rate_random_walk_deg_h_sqrt_h", 0.5, "nominal value is 0 and the field cannot be negative"),
+    ("device.frequency_split_hz", 5000.0, r"> 2089 \(0\.2 x the drive frequency 1\.044e\+04 Hz"),
+    ("device.drive_spring_n_per_m", 0.05, "tip stiffness"),
+])
+def test_absurd_absolute_widths_are_refused_naming_file_key_and_reason(tmp_path, path, width, message):
+    wide = tmp_path / "wide.yaml"
+    wide.write_text(f"parameters: {{{path}: {{distribution: normal, absolute: {width}}}}}\n")
+    with pytest.raises(InputError, match=f"{re.escape(str(wide))}: tolerance parameter '{path}': .*{message}"):
+        load_tolerances(wide)
+
+
+def test_a_relative_width_that_makes_negative_lengths_is_refused_naming_the_file(tmp_path):
+    wide = tmp_path / "wide.yaml"
+    wide.write_text(f"parameters: {{{BEAM}length_m: {{distribution: normal, relative: 5}}}}\n")
+    with pytest.raises(InputError, match=re.escape(f"{wide}: tolerance parameter '{BEAM}length_m': relative "
+                                                   "width 5 > 0.2")):
+        load_tolerances(wide)
+
+
+def test_widths_within_the_physical_bounds_are_accepted():
+    within = parse_tolerances(_document(**{
+        "mounting.misalignment_rad": {"distribution": "normal", "absolute": 0.05},
+        BEAM + "length_m": {"distribution": "uniform", "absolute": 0.2 * 400e-6},
+        "noise.rate_random_walk_deg_h_sqrt_h": {"distribution": "normal", "absolute": 0.0},
+        "device.frequency_split_hz": {"distribution": "normal", "absolute": 100.0},
+        "device.sense_spring_n_per_m": {"distribution": "normal", "absolute": 1e-3}}))
+    assert within.misalignment.width == 0.05 and len(within.scalars) == 4
+
+
+def test_the_spring_bound_is_a_fifth_of_the_stiffness_that_cancels_the_drive_mode():
+    nominal = SensorConfig()
+    bound, _ = absolute_bound("device.drive_spring_n_per_m", nominal)
+    omega_drive = nominal.device.natural_frequencies_rad_s()[0]
+    cancelling = dataclasses.replace(nominal.device, drive_spring_n_per_m=bound / MAX_RELATIVE)
+    assert cancelling.natural_frequencies_rad_s()[0] < 1e-3 * omega_drive
+    # at the bound itself the drive frequency drops by 1 - sqrt(1 - 0.2), ~10.6 %
+    at_bound = dataclasses.replace(nominal.device, drive_spring_n_per_m=bound)
+    assert at_bound.natural_frequencies_rad_s()[0] == pytest.approx(omega_drive * math.sqrt(1 - MAX_RELATIVE))

@@ -43,6 +43,15 @@ I33 = "device.beam.i33_m4"
 #: Largest relative standard deviation / half-width: keeps a sampled value positive
 #: beyond 5 sigma and the linear tolerance model meaningful.
 MAX_RELATIVE = 0.2
+#: Largest absolute width of ``mounting.misalignment_rad`` [rad], per rotation-vector element:
+#: 50 mrad (2.9 deg) is ~17x the default set's die-attach 3 mrad and a ~5 % cross-axis
+#: sensitivity at 1 sigma, beyond any datasheet; a wider spread is another mounting, not a
+#: misalignment.
+MAX_MISALIGNMENT_RAD = 0.05
+#: Fields that may be zero or negative (a split below the drive, a stiffening spring): their
+#: absolute width is bounded by the physical scale they act against, not by their nominal.
+SPLIT = "device.frequency_split_hz"
+SPRINGS = ("device.drive_spring_n_per_m", "device.sense_spring_n_per_m")
 _SECTIONS = ("device", "drive", "electronics", "noise", "mounting")
 
 
@@ -182,7 +191,43 @@ def _parse_tolerance(path: str, entry: object, config: SensorConfig) -> Toleranc
         raise InputError(f"{where}: nominal value is 0, give an 'absolute' width")
     if relative and path == MISALIGNMENT:
         raise InputError(f"{where}: the nominal misalignment is 0, give an 'absolute' width [rad]")
+    if not relative:
+        _check_absolute_width(where, path, float(width), config)
     return Tolerance(path, distribution, float(width), relative)
+
+
+def absolute_bound(path: str, config: SensorConfig) -> tuple[float, str]:
+    """Return the largest absolute width of ``path`` [SI] and the physical reason for it.
+
+    Every other real field is a positive magnitude (a length, a modulus, a Q, a bandwidth,
+    a noise density): its absolute width is held to what a relative one may be,
+    :data:`MAX_RELATIVE` of the nominal, so that a sampled value stays positive (beyond 5
+    sigma) and the linear model meaningful.
+    """
+    if path == MISALIGNMENT:
+        return MAX_MISALIGNMENT_RAD, "a misalignment is a small rotation of the die"
+    if path == SPLIT:
+        f_drive_hz = config.device.drive_design_frequency_rad_s / (2.0 * math.pi)
+        return (MAX_RELATIVE * f_drive_hz,
+                f"{MAX_RELATIVE} x the drive frequency {f_drive_hz:.4g} Hz: I33 = I22 (1 + split/f_drive)^2")
+    if path in SPRINGS:
+        m_eff, _ = config.device.modal_tip()
+        stiffness = m_eff * config.device.drive_design_frequency_rad_s ** 2
+        return (MAX_RELATIVE * stiffness,
+                f"{MAX_RELATIVE} x the first mode's tip stiffness {stiffness:.4g} N/m, which a spring "
+                "that large would cancel")
+    nominal = abs(float(nominal_value(config, path)))
+    if nominal == 0:
+        return 0.0, "nominal value is 0 and the field cannot be negative: a width about 0 makes negative values"
+    return (MAX_RELATIVE * nominal,
+            f"{MAX_RELATIVE} x the nominal {nominal:.4g}: the field is a positive magnitude, a wider "
+            "spread makes non-positive values")
+
+
+def _check_absolute_width(where: str, path: str, width: float, config: SensorConfig) -> None:
+    bound, reason = absolute_bound(path, config)
+    if width > bound:
+        raise InputError(f"{where}: absolute width {width:.4g} > {bound:.4g} ({reason})")
 
 
 def _correlation_matrix(entries: object, paths: tuple[str, ...]) -> np.ndarray:
