@@ -32,18 +32,34 @@ One job per module:
 
 The live publisher of ``bag play`` needs rclpy: :mod:`gyro_sim_ros.ros.bag_player`, running
 a ``play_plan`` on a ``play_schedule``.
+
+The façade's names are imported on first use (PEP 562 ``__getattr__``): the CLI imports
+``bag.mcap_storage`` and ``bag.topics`` for its options, which must not pull in the
+replay's pipeline (scipy, numba) with this package.
 """
 
-from gyro_sim_ros.bag.mcap_storage import DEFAULT_COMPRESSION, PRESETS
-from gyro_sim_ros.bag.plot import plot_replay, replay_series
-from gyro_sim_ros.bag.record import record_scenario
-from gyro_sim_ros.bag.replay import INPUT_TYPES, replay_bag
-from gyro_sim_ros.bag.scenario_bag import record_scenario_bag
-from gyro_sim_ros.bag.summary import ReplaySummary
-from gyro_sim_ros.bag.topics import IMU_TOPIC, MESSAGE_TYPES, OUTPUT_TOPICS, START_NS, TRUTH_TOPIC
+import importlib
 
-__all__ = [
-    "record_scenario", "record_scenario_bag", "replay_bag", "PRESETS", "DEFAULT_COMPRESSION",
-    "plot_replay", "replay_series", "ReplaySummary",
-    "START_NS", "MESSAGE_TYPES", "INPUT_TYPES", "TRUTH_TOPIC", "IMU_TOPIC", "OUTPUT_TOPICS",
-]
+#: Where each name of the façade lives (a module of this package).
+EXPORTS = {
+    "record_scenario": "record", "record_scenario_bag": "scenario_bag", "replay_bag": "replay",
+    "INPUT_TYPES": "replay", "PRESETS": "mcap_storage", "DEFAULT_COMPRESSION": "mcap_storage",
+    "plot_replay": "plot", "replay_series": "plot", "ReplaySummary": "summary",
+    "START_NS": "topics", "MESSAGE_TYPES": "topics", "TRUTH_TOPIC": "topics", "IMU_TOPIC": "topics",
+    "OUTPUT_TOPICS": "topics",
+}
+
+__all__ = list(EXPORTS)
+
+
+def __getattr__(name: str):
+    """Import a façade name from its module on first use (then it is a plain attribute)."""
+    if name not in EXPORTS:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{EXPORTS[name]}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(EXPORTS))

@@ -19,8 +19,9 @@ The contract a command-group module follows:
   raise ``argparse.ArgumentTypeError``) or a :class:`~gyro_sim_ros.errors.GyroSimError`
   raised by the handler: :func:`main` prints ``gyro-sim: error: <message>`` on stderr and
   returns 2, no traceback;
-* heavy or optional imports (matplotlib, rosbags, rclpy) happen inside the handler, so
-  that ``gyro-sim --help`` and the other commands do not pay for them.
+* heavy or optional imports (scipy, the physics solvers, matplotlib, rosbags, dask, rclpy)
+  happen inside the handler, so that ``gyro-sim --help`` and the other commands do not pay
+  for them; the module level holds only what the options need (test/test_cli_imports.py).
 
 Adding a group is one line: its module path in :data:`COMMAND_GROUPS` (a module may
 live anywhere in the package, e.g. ``gyro_sim_ros.paper.cli``).

@@ -4,19 +4,18 @@ from __future__ import annotations
 
 import argparse
 
-import numpy as np
-
-from gyro_sim_ros.physics.damping import ModalDamping
-from gyro_sim_ros.physics.engine import BeamEngine
-from gyro_sim_ros.physics.equations import BeamModel
-from gyro_sim_ros.physics.inputs import DriveInput
-from gyro_sim_ros.physics.modes import natural_frequencies_rad_s
-from gyro_sim_ros.physics.motion import BaseMotion
-from gyro_sim_ros.physics.parameters import preset
-
 
 def cmd_demo(args: argparse.Namespace) -> int:
     """Table 3 frequencies and a driven beam under omega1 (sense deflection grows with it)."""
+    import numpy as np
+
+    from gyro_sim_ros.physics.damping import ModalDamping
+    from gyro_sim_ros.physics.engine import BeamEngine
+    from gyro_sim_ros.physics.equations import BeamModel
+    from gyro_sim_ros.physics.inputs import DriveInput
+    from gyro_sim_ros.physics.modes import natural_frequencies_rad_s
+    from gyro_sim_ros.physics.motion import BaseMotion
+    from gyro_sim_ros.physics.parameters import preset
     params = preset("table3")
     freqs = natural_frequencies_rad_s(params, 3)
     print(f"Table 3 microgyroscope, r = M_L/(mL) = {params.mass_ratio:.4f}")

@@ -1,25 +1,25 @@
-"""``gyro-sim frequency | modes | simulate``: the physics core from the command line."""
+"""``gyro-sim frequency | modes | simulate``: the physics core from the command line.
+
+The solvers (scipy) are imported by the handlers, not here: building the parser stays light.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
 import sys
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from gyro_sim_ros.cli.arguments import add_beam_preset, finite_float, parse_range, positive_int
 from gyro_sim_ros.errors import GyroSimError
-from gyro_sim_ros.physics.damping import ModalDamping
-from gyro_sim_ros.physics.equations import BeamModel
-from gyro_sim_ros.physics.forces import HarmonicDrive
-from gyro_sim_ros.physics.frequency import MODELS, closed_form_frequencies
-from gyro_sim_ros.physics.inputs import DriveInput, ramp_inputs
-from gyro_sim_ros.physics.modes import eigenvalue_roots, exact_basis, natural_frequencies_rad_s
-from gyro_sim_ros.physics.motion import BaseMotion
+from gyro_sim_ros.physics.frequency import MODELS
 from gyro_sim_ros.physics.parameters import preset
-from gyro_sim_ros.physics.reference import drive_forces, ramp_motion, simulate_reference, tip_displacements
-from gyro_sim_ros.physics.track import simulate_track
+
+if TYPE_CHECKING:
+    from gyro_sim_ros.physics.forces import HarmonicDrive
+    from gyro_sim_ros.physics.motion import BaseMotion
 
 MAX_SAMPLES = 10_000_000
 """Most output samples ``simulate`` writes (--periods x --samples-per-period)."""
@@ -30,6 +30,7 @@ MAX_SAMPLES = 10_000_000
 # --------------------------------------------------------------------------- #
 def cmd_frequency(args: argparse.Namespace) -> int:
     """CSV omega1,lower,upper [rad/s] of the chosen closed-form model."""
+    from gyro_sim_ros.physics.frequency import closed_form_frequencies
     params = preset(args.preset)
     lower, upper = closed_form_frequencies(params, args.omega1, args.model, args.mode)
     print("omega1,lower,upper")
@@ -71,6 +72,7 @@ def _modal_integrals(params, basis) -> dict:
 
 def cmd_modes(args: argparse.Namespace) -> int:
     """JSON with the Eq. (10) roots, natural frequencies and modal integrals."""
+    from gyro_sim_ros.physics.modes import eigenvalue_roots, exact_basis, natural_frequencies_rad_s
     params = preset(args.preset)
     basis = exact_basis(params, args.modes)
     report = {
@@ -113,6 +115,8 @@ def drive_frequency(text: str) -> str | float:
 
 
 def _motion_from_args(args: argparse.Namespace) -> BaseMotion:
+    from gyro_sim_ros.physics.motion import BaseMotion
+
     def triple(prefix: str, suffix: str = "") -> tuple[float, float, float]:
         return tuple(getattr(args, f"{prefix}{i}{suffix}") for i in (1, 2, 3))
     return BaseMotion(velocity=triple("v"), acceleration=triple("v", "_dot"),
@@ -121,6 +125,7 @@ def _motion_from_args(args: argparse.Namespace) -> BaseMotion:
 
 def _drive_rad_s(args: argparse.Namespace, params) -> float:
     if args.drive_frequency == "resonance":
+        from gyro_sim_ros.physics.modes import natural_frequencies_rad_s
         return float(natural_frequencies_rad_s(params, 1, direction=3)[0])
     return float(args.drive_frequency)
 
@@ -128,6 +133,9 @@ def _drive_rad_s(args: argparse.Namespace, params) -> float:
 def _tip_track(args, model, time_s, drive: HarmonicDrive, drive_rad_s: float,
                motion: BaseMotion) -> np.ndarray:
     """(N, 2) tip deflections u2, u3 [m] at ``time_s`` with the chosen solver."""
+    from gyro_sim_ros.physics.inputs import DriveInput, ramp_inputs
+    from gyro_sim_ros.physics.reference import drive_forces, ramp_motion, simulate_reference, tip_displacements
+    from gyro_sim_ros.physics.track import simulate_track
     if args.solver == "reference":
         result = simulate_reference(model, time_s, ramp_motion(motion), drive_forces(drive))
         return np.column_stack([result.tip_u2_m, result.tip_u3_m])
@@ -139,6 +147,9 @@ def _tip_track(args, model, time_s, drive: HarmonicDrive, drive_rad_s: float,
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     """CSV t,u2_tip,u3_tip [s, m] of a driven simulation from rest."""
+    from gyro_sim_ros.physics.damping import ModalDamping
+    from gyro_sim_ros.physics.equations import BeamModel
+    from gyro_sim_ros.physics.forces import HarmonicDrive
     params = preset(args.preset)
     damping = ModalDamping() if args.q is None else ModalDamping.uniform(args.q)
     model = BeamModel.build(params, args.modes, damping=damping)

@@ -4,7 +4,10 @@
 ``gyro-sim budget`` the error budget alone. docs/PAPER_REPRODUCTION.md is the guide.
 """
 
-__all__ = ["VARIANT_LABELS"]
+__all__ = ["BUDGET_PRESETS", "VARIANT_LABELS"]
+
+#: The sensor presets of the error budget (``paper.budget.sensor_preset``; here, light, for the CLI).
+BUDGET_PRESETS = ("table3", "table3_matched", "table3_ideal", "paper_open_loop")
 
 #: The three model variants of a response figure and how they are labelled.
 VARIANT_LABELS = {

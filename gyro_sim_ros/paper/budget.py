@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from gyro_sim_ros.errors import InputError
+from gyro_sim_ros.paper import BUDGET_PRESETS
 from gyro_sim_ros.paper.device_response import OperatingPoint, SmallSignal
 from gyro_sim_ros.paper.envelopes import Envelope
 from gyro_sim_ros.paper.plotting import markdown_table, pyplot, save
@@ -33,7 +34,7 @@ from gyro_sim_ros.sensor.calibration import calibrate
 from gyro_sim_ros.sensor.config import DeviceConfig, DriveConfig, MountingConfig, NoiseConfig, SensorConfig
 from gyro_sim_ros.sensor.triad import GyroTriad
 
-PRESETS = ("table3", "table3_matched", "table3_ideal", "paper_open_loop")
+PRESETS = BUDGET_PRESETS
 SETTLE_S, AVERAGE_S = 0.3, 0.05
 RAMP_S = 0.2            # >= 6 group delays of the slowest preset (mode-matched: 33 ms)
 DEG = 180.0 / math.pi

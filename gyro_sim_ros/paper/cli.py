@@ -69,7 +69,7 @@ def _seed(text: str) -> int:
 
 def register(subparsers) -> None:
     """Add ``paper``, ``budget`` and ``figures`` to a ``gyro-sim`` subparsers object."""
-    from gyro_sim_ros.paper.budget import PRESETS
+    from gyro_sim_ros.paper import BUDGET_PRESETS as PRESETS
     from gyro_sim_ros.physics.parameters import PRESETS as BEAM_PRESETS
     paper = subparsers.add_parser("paper", help="reproduce the paper: Figs. 3-13 (printed vs corrected), key "
                                   "numbers, claims, error budget, sensitivities",

@@ -24,7 +24,6 @@ from __future__ import annotations
 import numpy as np
 
 from gyro_sim_ros.errors import ParameterError
-from gyro_sim_ros.physics.modes import natural_frequencies_rad_s
 from gyro_sim_ros.physics.parameters import BeamParameters
 
 MODELS = ("paper", "complete", "rotor")
@@ -77,6 +76,7 @@ def closed_form_frequencies(params: BeamParameters, omega1_rad_s: float | np.nda
         base = rotor_frequency_rad_s(params)
         radius = np.sqrt(base**2 + omega1**2)
         return radius - omega1, radius + omega1
+    from gyro_sim_ros.physics.modes import natural_frequencies_rad_s  # scipy: the CLI reads MODELS only
     omega_u2 = natural_frequencies_rad_s(params, mode, direction=2)[-1]
     omega_u3 = natural_frequencies_rad_s(params, mode, direction=3)[-1]
     softening = omega1**2 if model == "complete" else 0.0
