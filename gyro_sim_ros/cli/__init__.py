@@ -75,7 +75,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     Returns
     -------
     int
-        The handler's exit code; 2 for a :class:`GyroSimError` (message on stderr);
+        The handler's exit code; 2 for a :class:`GyroSimError` or an ``OSError`` (a file
+        that cannot be written; message on stderr);
         0 when stdout is closed early (``gyro-sim ... | head``); 130 when interrupted
         (Ctrl-C, or SIGTERM during a recording). Usage errors exit 2
         through argparse (``SystemExit``).
@@ -88,6 +89,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     except BrokenPipeError:
         return 0
+    except OSError as exc:           # an output the handler could not write (disk full, permissions)
+        print(f"gyro-sim: error: {exc.filename or 'output'}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:        # Ctrl-C / SIGTERM; a recording has finalized its bag
         print("gyro-sim: interrupted", file=sys.stderr)
         return 130

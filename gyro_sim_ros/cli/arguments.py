@@ -7,6 +7,7 @@ argparse turns into a usage error (exit 2, the option named in the message).
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 from typing import Callable
 
 import numpy as np
@@ -53,6 +54,22 @@ def seed(text: str) -> int:
     return number(text, int, lambda v: 0 <= v < 2**31, "an integer in [0, 2**31)")
 
 
+def output_folder(text: str) -> str:
+    """Parse an output folder: new, or an existing folder; not a file, nor below one.
+
+    Checked when the arguments are parsed, so a command does not compute for minutes and
+    then fail to write.
+    """
+    path = Path(text)
+    for part in (path, *path.parents):
+        if part.exists():
+            if not part.is_dir():
+                where = "" if part == path else f" ({str(part)!r} is a file)"
+                raise argparse.ArgumentTypeError(f"{text!r} is not a folder{where}")
+            break
+    return text
+
+
 def parse_range(text: str) -> np.ndarray:
     """'start:stop:step' (stop included), 'a,b,c' or a single number -> array (finite, capped)."""
     try:
@@ -87,4 +104,4 @@ def add_sensor_preset(parser: argparse.ArgumentParser) -> None:
 
 
 __all__ = ["MAX_RANGE_POINTS", "SENSOR_PRESETS", "number", "finite_float", "positive_int",
-           "positive_float", "seed", "parse_range", "add_beam_preset", "add_sensor_preset"]
+           "positive_float", "seed", "output_folder", "parse_range", "add_beam_preset", "add_sensor_preset"]

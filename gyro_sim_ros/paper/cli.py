@@ -10,6 +10,8 @@ import argparse
 import math
 from pathlib import Path
 
+from gyro_sim_ros.cli.arguments import output_folder
+
 
 def cmd_paper(args: argparse.Namespace) -> int:
     """Write the whole reproduction into --out and print the claims summary."""
@@ -75,7 +77,8 @@ def register(subparsers) -> None:
                                   "numbers, claims, error budget, sensitivities",
                                   description="Write every reproduction artefact into --out "
                                               "(docs/PAPER_REPRODUCTION.md describes them).")
-    paper.add_argument("--out", default="out/paper", help="output folder (default out/paper)")
+    paper.add_argument("--out", type=output_folder, default="out/paper",
+                       help="output folder (default out/paper)")
     paper.set_defaults(handler=cmd_paper)
 
     budget = subparsers.add_parser("budget", help="rate error per input source (engine + sensor chain), deg/s",
@@ -84,7 +87,8 @@ def register(subparsers) -> None:
     budget.add_argument("--preset", choices=PRESETS, default="table3", help="sensor preset (default table3)")
     budget.add_argument("--envelope", default="automotive",
                         help="automotive, aerospace or a JSON/YAML file with the envelope keys")
-    budget.add_argument("--out", default="out/budget", help="output folder (default out/budget)")
+    budget.add_argument("--out", type=output_folder, default="out/budget",
+                        help="output folder (default out/budget)")
     budget.add_argument("--seed", type=_seed, default=0, help="noise seed (default 0)")
     budget.set_defaults(handler=cmd_budget)
 
@@ -94,7 +98,8 @@ def register(subparsers) -> None:
                                             "and PNG. `gyro-sim paper` is the full reproduction.")
     fig.add_argument("--preset", choices=sorted(BEAM_PRESETS), default="table1",
                      help="beam parameters (default table1)")
-    fig.add_argument("--out", default="out/figures", help="output folder (default out/figures)")
+    fig.add_argument("--out", type=output_folder, default="out/figures",
+                     help="output folder (default out/figures)")
     fig.add_argument("--omega1-max", type=_omega1_max, default=100.0, help="largest omega1 [rad/s]")
     fig.add_argument("--no-responses", action="store_true",
                      help="only Figs. 3-4 (skip the Table 3 response cases of Figs. 6-13)")

@@ -22,7 +22,7 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from gyro_sim_ros.errors import InputError
+from gyro_sim_ros.errors import InputError, parse_problem
 from gyro_sim_ros.motion_input.frames import STANDARD_GRAVITY_M_S2
 
 
@@ -64,7 +64,10 @@ def load_envelope(spec: str) -> Envelope:
     path = Path(spec)
     if not path.is_file():
         raise InputError(f"--envelope {spec!r}: not {' or '.join(ENVELOPES)} and not a file")
-    text = path.read_text()
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"--envelope {spec}: cannot read: {getattr(exc, 'strerror', None) or exc}") from None
     try:
         if path.suffix.lower() in (".yaml", ".yml"):
             import yaml
@@ -72,7 +75,7 @@ def load_envelope(spec: str) -> Envelope:
         else:
             data = json.loads(text)
     except Exception as exc:      # noqa: BLE001 - any parse error is the user's file
-        raise InputError(f"--envelope {spec}: cannot parse: {exc}") from None
+        raise InputError(f"--envelope {spec}: cannot parse: {parse_problem(exc)}") from None
     if not isinstance(data, dict):
         raise InputError(f"--envelope {spec}: expected a mapping of envelope keys")
     keys = {f.name for f in dataclasses.fields(Envelope)}

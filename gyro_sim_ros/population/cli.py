@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import os
 
-from gyro_sim_ros.cli.arguments import add_sensor_preset, number, positive_int, seed
+from gyro_sim_ros.cli.arguments import add_sensor_preset, number, output_folder, positive_int, seed
 from gyro_sim_ros.devices.cli import add_device_argument, sensor_of
 from gyro_sim_ros.population.replay_cli import register_replay
 
@@ -52,7 +52,8 @@ def add_tolerances_option(parser: argparse.ArgumentParser) -> None:
 
 def add_runner_options(parser: argparse.ArgumentParser) -> None:
     """--out, --workers, --scheduler, --chunk-size, --no-progress (every population command)."""
-    parser.add_argument("--out", required=True, help="output folder (reused to resume an interrupted run)")
+    parser.add_argument("--out", type=output_folder, required=True,
+                        help="output folder (reused to resume an interrupted run)")
     parser.add_argument("--workers", type=non_negative_int, default=os.cpu_count() or 1,
                         help="worker processes of the local Dask cluster (default: the CPU count); "
                              "0 = in this process, without Dask")

@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from gyro_sim_ros.errors import InputError
+from gyro_sim_ros.errors import InputError, parse_problem
 from gyro_sim_ros.sensor.config import SensorConfig
 
 DISTRIBUTIONS = ("normal", "uniform")
@@ -315,13 +315,14 @@ def load_tolerances(name_or_path: str | Path, config: SensorConfig | None = None
             raise InputError(f"unknown tolerance set {name_or_path!r}; built-in: {', '.join(known)} "
                              "(or give a .yaml path)")
     try:
-        text = path.read_text()
-    except OSError as error:
-        raise InputError(f"cannot read tolerance file {path}: {error.strerror or error}") from None
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as error:
+        raise InputError(f"cannot read tolerance file {path}: "
+                         f"{getattr(error, 'strerror', None) or parse_problem(error)}") from None
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as error:
-        raise InputError(f"tolerance file {path} is not valid YAML: {error}") from None
+        raise InputError(f"tolerance file {path} is not valid YAML: {parse_problem(error)}") from None
     try:
         return parse_tolerances(data, config)
     except InputError as error:
