@@ -1,4 +1,4 @@
-"""Bad files and folders on the ``gyro-sim`` command line: exit 2 and a one-line message, no traceback.
+"""Bad files, folders and numbers on the ``gyro-sim`` command line: exit 2 and a one-line message, no traceback.
 
 Each case is one a review found raising (a file where an output folder goes, a YAML syntax error
 printed over seven lines, a file that is not UTF-8); the commands fail before any computation.
@@ -28,6 +28,10 @@ ARGUMENT_ERRORS = [
     ("characterize --quick --out {d}/file.txt", "argument --out: '{d}/file.txt' is not a folder"),
     ("population sample --n 2 --out {d}/file.txt", "argument --out: '{d}/file.txt' is not a folder"),
     ("population characterize --n 2 --out {d}/file.txt", "argument --out: '{d}/file.txt' is not a folder"),
+    # bad numbers: a negative seed (was a ValueError from numpy), a mode count asking for TiB
+    ("characterize --quick --seed -1", "argument --seed: must be an integer in [0, 2**31): '-1'"),
+    ("modes --modes 100000", "argument --modes: must be an integer in [1, 50]: '100000'"),
+    ("simulate --modes 51", "argument --modes: must be an integer in [1, 50]: '51'"),
 ]
 
 #: Errors of the handler: exactly one line on stderr.

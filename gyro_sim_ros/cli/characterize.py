@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from gyro_sim_ros.cli.arguments import add_sensor_preset, output_folder
+from gyro_sim_ros.cli.arguments import add_sensor_preset, output_folder, seed
 from gyro_sim_ros.devices.cli import add_device_argument, device_of
 
 
@@ -29,7 +29,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     add_device_argument(char)
     char.add_argument("--out", type=output_folder, default="out/sensor",
                       help="output folder for the PNGs (default out/sensor)")
-    char.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    char.add_argument("--seed", type=seed, default=0, help="random seed (default 0)")
     char.add_argument("--quick", action="store_true", help="short records (< 30 s)")
     char.set_defaults(handler=cmd_characterize)
 

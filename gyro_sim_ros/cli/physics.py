@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from gyro_sim_ros.cli.arguments import add_beam_preset, finite_float, parse_range, positive_int
+from gyro_sim_ros.cli.arguments import add_beam_preset, finite_float, number, parse_range, positive_int
 from gyro_sim_ros.errors import GyroSimError
 from gyro_sim_ros.physics.frequency import MODELS
 from gyro_sim_ros.physics.parameters import preset
@@ -23,6 +23,14 @@ if TYPE_CHECKING:
 
 MAX_SAMPLES = 10_000_000
 """Most output samples ``simulate`` writes (--periods x --samples-per-period)."""
+MAX_MODES = 50
+"""Most assumed modes ``modes`` and ``simulate`` take: the 50th is ~1e4 x the first frequency, far
+above any drive, and both commands still answer in seconds (``modes`` 100000 asked for 11 TiB)."""
+
+
+def mode_count(text: str) -> int:
+    """Parse a number of modes: an integer in [1, MAX_MODES] (an argparse type)."""
+    return number(text, int, lambda v: 1 <= v <= MAX_MODES, f"an integer in [1, {MAX_MODES}]")
 
 
 # --------------------------------------------------------------------------- #
@@ -97,7 +105,7 @@ def _register_modes(subparsers: argparse._SubParsersAction) -> None:
         description="Exact tip-mass modes: beta roots, natural frequencies [rad/s] "
                     "and modal integrals (SI), as JSON.")
     add_beam_preset(modes)
-    modes.add_argument("--modes", type=positive_int, default=3, help="number of modes (default 3)")
+    modes.add_argument("--modes", type=mode_count, default=3, help="number of modes (default 3)")
     modes.set_defaults(handler=cmd_modes)
 
 
@@ -181,7 +189,7 @@ def _register_simulate(subparsers: argparse._SubParsersAction) -> None:
                     "tip, under constant base motion (a given rate makes its quantity grow "
                     "linearly). CSV t,u2_tip,u3_tip [s, m].")
     add_beam_preset(sim)
-    sim.add_argument("--modes", type=positive_int, default=2, help="modes per bending direction (default 2)")
+    sim.add_argument("--modes", type=mode_count, default=2, help="modes per bending direction (default 2)")
     sim.add_argument("--drive-force", type=finite_float, default=10e-9, help="drive amplitude F [N]")
     sim.add_argument("--drive-frequency", type=drive_frequency, default="resonance",
                      help="'resonance' (first Eq. 10 frequency of u3) or a value [rad/s]")
@@ -203,4 +211,4 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 __all__ = ["register", "cmd_frequency", "cmd_modes", "cmd_simulate", "drive_frequency",
-           "MAX_SAMPLES"]
+           "MAX_SAMPLES", "MAX_MODES", "mode_count"]
