@@ -151,11 +151,8 @@ def _chunks_on_disk(path: Path) -> list:
     return found
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
-def test_interrupted_recording_finalizes_its_bag(tmp_path, signum):
-    out = tmp_path / "rec"
-    proc = _start_recording(out)
+def _interrupt_after_chunks(proc: subprocess.Popen, out: Path, signum: int) -> str:
+    """Send ``signum`` once ``out`` holds two chunks; the process's stderr (it must exit 130)."""
     try:
         _wait_for_chunks(proc, out, 2)
         proc.send_signal(signum)
@@ -165,17 +162,32 @@ def test_interrupted_recording_finalizes_its_bag(tmp_path, signum):
             proc.kill()
     assert proc.returncode == 130, err
     assert "Traceback" not in err and "interrupted" in err
+    return err
+
+
+def _finished_bag_counts(out: Path) -> dict[str, int]:
+    """Messages per topic of a finished bag, checked against its metadata.yaml (counts, duration)."""
     info = yaml.safe_load((out / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     messages = _intact_messages(out)             # rosbags reads it whole: it is finished
-    assert len(messages) == info["message_count"] > 2 * 3000
+    assert len(messages) == info["message_count"]
     counts = {}
     for topic, _, _ in messages:
         counts[topic] = counts.get(topic, 0) + 1
     assert counts == {t["topic_metadata"]["name"]: t["message_count"]
                       for t in info["topics_with_message_count"]}
-    assert counts["/base_motion"] == counts["/scenario/angular_acceleration"]
     stamps = [ns for _, ns, _ in messages]
     assert info["duration"]["nanoseconds"] == max(stamps) - min(stamps)
+    return counts
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_interrupted_recording_finalizes_its_bag(tmp_path, signum):
+    out = tmp_path / "rec"
+    _interrupt_after_chunks(_start_recording(out), out, signum)
+    counts = _finished_bag_counts(out)
+    assert sum(counts.values()) > 2 * 3000
+    assert counts["/base_motion"] == counts["/scenario/angular_acceleration"]
 
 
 @pytest.mark.slow
@@ -186,25 +198,9 @@ def test_interrupted_replay_finalizes_its_bag(tmp_path, signum):
     exe = Path(sys.executable).with_name("gyro-sim")
     proc = subprocess.Popen([str(exe), "bag", "replay", str(source), "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        _wait_for_chunks(proc, out, 2)
-        proc.send_signal(signum)
-        _, err = proc.communicate(timeout=120)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-    assert proc.returncode == 130, err
-    assert "Traceback" not in err and f"bag {str(out)!r} finalized" in err
-    info = yaml.safe_load((out / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
-    messages = _intact_messages(out)             # rosbags reads it whole: it is finished
-    counts = {}
-    for topic, _, _ in messages:
-        counts[topic] = counts.get(topic, 0) + 1
-    assert counts == {t["topic_metadata"]["name"]: t["message_count"]
-                      for t in info["topics_with_message_count"]}
-    assert len(messages) == info["message_count"]
-    stamps = [ns for _, ns, _ in messages]
-    assert info["duration"]["nanoseconds"] == max(stamps) - min(stamps)
+    err = _interrupt_after_chunks(proc, out, signum)
+    assert f"bag {str(out)!r} finalized" in err
+    counts = _finished_bag_counts(out)
     # stopped part-way, between two inputs: every input copied has its reading (the first
     # only sets the model time origin), every reading its three Vector3 topics
     inputs = counts["/base_motion"]
