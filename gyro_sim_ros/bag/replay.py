@@ -314,14 +314,29 @@ def replay_bag(in_dir: object, out_dir: object, topic: str | None = None,
         if calibration is None:     # after the input checks: it takes a few seconds
             calibration = calibrate(config)
         stream = messages(reader, source.connections + source.others, source.path)
-        pipeline = node_pipeline(config, calibration, int(seed))
-        variance = published_variance(pipeline)
-        interrupts = deferred_interrupts() if finalize_on_interrupt else nullcontext()
-        with interrupts, bag_writer(out_path, source.storage, compression, finalize_on_interrupt) as writer:
-            sink = ReplayOutput.open(writer, source, variance)
-            tally = _run(stream, source, sink, pipeline, progress)
-        return tally.summary(str(source.path), str(out_path), source.topic, source.msgtype,
-                             pipeline, variance, recovery_of(reader))
+        return replay_messages(source, stream, out_path, config, calibration, int(seed),
+                               progress, compression, finalize_on_interrupt,
+                               recovery_of(reader))
+
+
+def replay_messages(source: ReplayInput, stream, out_path: Path, config, calibration,
+                    seed: int, progress: Callable[[int, int], None] | None = None,
+                    compression: str = DEFAULT_COMPRESSION,
+                    finalize_on_interrupt: bool = False, recovery=None) -> ReplaySummary:
+    """Replay ``stream`` (connection, log time [ns], CDR bytes) of ``source`` into ``out_path``.
+
+    The part of :func:`replay_bag` after the input is open (also what ``benchmarks/bench_bags.py``
+    times on serialized samples); ``out_path`` comes from ``prepare_out_dir``, ``calibration``
+    is that of ``config``. ``recovery`` (of a truncated input) goes into the summary.
+    """
+    pipeline = node_pipeline(config, calibration, seed)
+    variance = published_variance(pipeline)
+    interrupts = deferred_interrupts() if finalize_on_interrupt else nullcontext()
+    with interrupts, bag_writer(out_path, source.storage, compression, finalize_on_interrupt) as writer:
+        sink = ReplayOutput.open(writer, source, variance)
+        tally = _run(stream, source, sink, pipeline, progress)
+    return tally.summary(str(source.path), str(out_path), source.topic, source.msgtype,
+                         pipeline, variance, recovery)
 
 
 def check_compression(name: str) -> None:
@@ -421,6 +436,6 @@ def write_reading(sink: ReplayOutput, tally: ReplayTally, log_ns: int, stamp_ns:
         tally.unlocked += 1
 
 
-__all__ = ["INPUT_TYPES", "replay_bag", "ReplayInput", "check_compression",
+__all__ = ["INPUT_TYPES", "replay_bag", "replay_messages", "ReplayInput", "check_compression",
            "check_replay_args", "node_default", "node_pipeline", "pipeline_of", "advance_input",
            "ReplayOutput", "published_variance", "write_reading", "decode_input", "push_input"]
