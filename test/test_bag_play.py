@@ -465,7 +465,10 @@ def test_live_node_fed_by_play_publishes_what_the_offline_replay_wrote(ros, tmp_
     ros.probe.node.create_subscription(DiagnosticArray, "/diagnostics", diagnostics.append, 50)
     node = ros.start("gyro_node", node_cmd(ros.bin, f"calibration_cache:={ros.cache}",
                                            "use_sim_time:=true", "seed:=0",
-                                           "diagnostics_period_s:=0.25", "aux_rate_hz:=1000.0"))
+                                           "diagnostics_period_s:=0.25", "aux_rate_hz:=1000.0",
+                                           # a stall under load is held, not skipped: a skip moves
+                                           # model time (docs/BAGS.md "Play"), nothing to compare
+                                           "max_step_s:=1.0"))
     assert ros.probe.wait_subscribers("/base_motion", timeout=120, procs=[node])
     assert ros.probe.wait_subscribers("/clock", timeout=60, procs=[node])
     assert ros.probe.wait_publishers("/gyro/true_rate", timeout=60, procs=[node])
