@@ -13,7 +13,8 @@ and the callers take the numpy path.
 Callers take this module for the ``"numba"`` backend only (``backend.kernel_module``): it,
 and numba, are imported on the first step, not with the package; ``cache=True`` compiles in
 the first process and later ones load the machine code from ``__pycache__`` (flushed when
-closed_form.py, _exprel_kernel.py or _modal_kernel.py, compiled in, changes: ``backend.refresh_stale_caches``).
+closed_form.py, _exprel_kernel.py, _modal_kernel.py or _hypot_kernel.py, compiled in, changes:
+``backend.refresh_stale_caches``).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ import numba
 import numpy as np
 
 from gyro_sim_ros.physics._exprel_kernel import near_resonant_into
+from gyro_sim_ros.physics._hypot_kernel import cabs, hypot
 from gyro_sim_ros.physics._modal_kernel import modal_projection, packed_views, physical_state_into
 from gyro_sim_ros.physics.backend import cached_dispatchers, refresh_stale_caches
 from gyro_sim_ros.physics.closed_form import CONDITION_MAX, ITERATIONS_MIN, OSCILLATORY_MIN
@@ -53,7 +55,7 @@ def _csqrt(z):
         return complex(0.0, y)
     if not (abs(x) < 1e300 and abs(y) < 1e300):
         return cmath.sqrt(z)               # inf, nan, or near overflow
-    t = math.sqrt(0.5 * (abs(x) + math.hypot(x, y)))
+    t = math.sqrt(0.5 * (abs(x) + hypot(x, y)))
     if x >= 0.0:
         return complex(t, 0.5 * (y / t))
     return complex(0.5 * (abs(y) / t), math.copysign(t, y))
@@ -89,18 +91,11 @@ def closed_form_into(coeffs, scales, blocks, tip_output, conservative, use_conse
     tip_vectors = packed[:, 2 * size:2 * size + 2]
     rates = packed[:, 2 * size + 2]
     neg_inv_rates = packed[:, 2 * size + 3]
-    mu_all = np.empty(lanes, dtype=np.complex128)
-    r_all = np.empty(lanes, dtype=np.complex128)
-    q2 = np.empty(lanes, dtype=np.complex128)
-    q1 = np.empty(lanes, dtype=np.complex128)
-    q0 = np.empty(lanes, dtype=np.complex128)
-    shift = np.empty(lanes, dtype=np.complex128)
-    base = np.empty(lanes, dtype=np.complex128)
-    sign = np.empty(lanes)
+    work = np.empty((7, lanes), dtype=np.complex128)         # one allocation for the lanes' values
+    mu_all, r_all, q2, q1, q0, shift, base = work[0], work[1], work[2], work[3], work[4], work[5], work[6]
     for lane in range(lanes):
         beam = lane // half
         k = (lane % half) // 2
-        sign[lane] = 1.0 if lane % 2 == 0 else -1.0
         base_index = 8 * k
         f0 = coeffs[beam, base_index]
         f1 = coeffs[beam, base_index + 1]
@@ -124,10 +119,10 @@ def closed_form_into(coeffs, scales, blocks, tip_output, conservative, use_conse
     for iteration in range(_ITERATIONS):
         for lane in range(lanes):
             mu = mu_all[lane]
-            r = _csqrt((q2[lane] * mu + q1[lane]) * mu + q0[lane]) * sign[lane]
+            r = _csqrt((q2[lane] * mu + q1[lane]) * mu + q0[lane]) * (1.0 if lane % 2 == 0 else -1.0)
             new = 1j * _csqrt(base[lane] - r) + shift[lane]
             if iteration >= _ITERATIONS - 2:
-                d = abs(new - mu)
+                d = cabs(new - mu)
                 if iteration == _ITERATIONS - 2:
                     if d > delta3 or d != d:
                         delta3 = d
@@ -157,7 +152,7 @@ def closed_form_into(coeffs, scales, blocks, tip_output, conservative, use_conse
         nc = -(mu * f6 + f7)
         plus = r + kl
         minus = r - kl
-        if abs(plus) >= abs(minus):
+        if cabs(plus) >= cabs(minus):
             x0, x1, z0, z1 = nb, plus, nc, plus
         else:
             x0, x1, z0, z1 = minus, nc, minus, nb
@@ -165,11 +160,11 @@ def closed_form_into(coeffs, scales, blocks, tip_output, conservative, use_conse
         l0 = z0 * (mu + f0 + f2) + z1 * f6
         l1 = z0 * f4 + z1 * (mu + f0 - f2)
         norm = l0 * x0 + l1 * x1 + mu * (z0 * x0 + z1 * x1)
-        modulus = abs(mu)
+        modulus = cabs(mu)
         if not (mu.imag >= OSCILLATORY_MIN * modulus):
             return False, 0.0
-        if not ((abs(x0) + abs(x1)) * (abs(z0) + abs(z1)) * (1.0 + modulus * modulus)
-                < CONDITION_MAX * abs(norm)):
+        if not ((cabs(x0) + cabs(x1)) * (cabs(z0) + cabs(z1)) * (1.0 + modulus * modulus)
+                < CONDITION_MAX * cabs(norm)):
             return False, 0.0
         if use_conservative and conservative[beam] and abs(mu.real) < 1e-9 * modulus:
             mu = complex(0.0, mu.imag)
@@ -178,7 +173,7 @@ def closed_form_into(coeffs, scales, blocks, tip_output, conservative, use_conse
         inv_norm = 1.0 / norm
         rates[beam, column] = lam
         neg_inv_rates[beam, column] = -1.0 / lam
-        rate_abs = abs(lam)
+        rate_abs = cabs(lam)
         if rate_abs < min_rate:
             min_rate = rate_abs
         i0 = blocks[k, 0]
@@ -255,7 +250,7 @@ def propagate_half_into(packed, min_rate, states, b, g, omega, phase0, duration,
     for beam in range(count):
         spin = complex(0.0, omega[beam])
         for c in range(half):
-            d = abs(spin - rates[beam, c])
+            d = cabs(spin - rates[beam, c])
             if d < low:
                 low = d
     if low * scale <= regular_limit:
@@ -496,4 +491,4 @@ def bank_advance(matrix, n_coeffs, scales, blocks, tip_output, undamped, w, dw, 
 # numba's cache does not follow the constants and code taken from other files (see refresh_stale_caches)
 refresh_stale_caches(__name__.rsplit(".", 1)[-1], cached_dispatchers(globals()),
                      [os.path.join(os.path.dirname(__file__), name)
-                      for name in ("closed_form.py", "_exprel_kernel.py", "_modal_kernel.py")])
+                      for name in ("closed_form.py", "_exprel_kernel.py", "_modal_kernel.py", "_hypot_kernel.py")])

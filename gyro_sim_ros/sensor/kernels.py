@@ -33,7 +33,7 @@ on the first sub-step, not with the package; ``cache=True`` compiles in the firs
 later ones load the machine code from ``__pycache__``. Numba's cache does not follow calls into
 other files: it is flushed at import when one of the files compiled in (sensor/_normal_kernel.py,
 physics/kernels.py, physics/closed_form.py, physics/_exprel_kernel.py, physics/_modal_kernel.py,
-sensor/_kernel_layout.py) changed (``backend.refresh_stale_caches``).
+physics/_hypot_kernel.py, sensor/_kernel_layout.py) changed (``backend.refresh_stale_caches``).
 """
 
 from __future__ import annotations
@@ -47,6 +47,7 @@ from llvmlite import ir
 from numba.core import types
 from numba.extending import intrinsic
 
+from gyro_sim_ros.physics._hypot_kernel import cabs
 from gyro_sim_ros.physics.backend import cached_dispatchers, refresh_stale_caches
 from gyro_sim_ros.physics.kernels import BANK_OK, OP_CACHED, bank_advance
 from gyro_sim_ros.sensor._kernel_layout import (
@@ -212,6 +213,21 @@ def _sos_step(sos, zi, row, x):
 
 
 
+@numba.njit(cache=True, inline="always")
+def _window_top(top, peak, length):
+    """Return a window's max |u| / L: the larger of its start value ``top`` and ``peak`` / L.
+
+    ``peak``: the max |u| of its samples (-1: none, NaN: some NaN). One division per window, not
+    one per sample: the rounded division by L > 0 is monotone, so max(|u|) / L == max(|u| / L)
+    bit for bit; a NaN anywhere gives NaN, as the running max of |u| / L did.
+    """
+    if peak >= 0.0 or peak != peak:
+        p = peak / length
+        if p > top or p != p:
+            top = p
+    return top
+
+
 @numba.njit(cache=True)
 def _sample_work(params, first_index, odr_index, n_odr, tips, draws, noise_at, carrier, sos_sense,
                  zi_sense, sos_drive, zi_drive, z_state, drive, flags, times, measured, stamps, rows_f,
@@ -242,7 +258,7 @@ def _sample_work(params, first_index, odr_index, n_odr, tips, draws, noise_at, c
         times[n] = origin + float(first_index + n) * spacing
     # ODR instants in (start, end]: the filtered value at the last raw sample <= t_o
     odr_period = params[P_ODR_PERIOD]
-    ends = np.empty(n_odr, dtype=np.int64)
+    ends = np.empty(n_odr + 1, dtype=np.int64)
     for r in range(n_odr):
         t_o = origin + float(odr_index + r) * odr_period
         stamps[r] = t_o
@@ -256,6 +272,7 @@ def _sample_work(params, first_index, odr_index, n_odr, tips, draws, noise_at, c
             else:
                 lo = mid + 1
         ends[r] = lo - 1
+    ends[n_odr] = k - 1                       # row n_odr: the sub-step's last sample
     single = sos_sense.shape[0] == 1 and sos_drive.shape[0] == 1
     sb0 = sb1 = sb2 = sa1 = sa2 = db0 = db1 = db2 = da1 = da2 = 0.0
     if single:                                # one section each (order 2): the states in registers
@@ -292,25 +309,26 @@ def _sample_work(params, first_index, odr_index, n_odr, tips, draws, noise_at, c
             q5 = zi_drive[count + b, 0, 1]
         window = 0                            # the window of the next sample
         top = drive[D_PENDING_DEFL, b]        # the pending state opens window 0
+        peak = -1.0                           # max |u| of the window's samples so far (-1: none)
         hit = flags[F_PENDING_CLIP, b]
         capture = 0                           # the next row to capture (rows with no sample: none)
         while capture < n_odr and ends[capture] < 0:
             capture += 1
         for n in range(k):
             while window < n_odr and n > ends[window]:
-                tops[window] = top            # window closed (empty ones keep their start values)
-                hits[window] = hit
+                tops[window] = _window_top(top, peak, length)     # window closed (empty ones keep
+                hits[window] = hit                                 # their start values)
                 window += 1
                 top = 0.0
+                peak = -1.0
                 hit = False
             t2 = tips[b, n, 0]
             t3 = tips[b, n, 1]
             a2 = abs(t2)
             a3 = abs(t3)
-            # max(p) / L == max(p / L): the rounded division is monotone
-            p = (a2 if a2 >= a3 or a2 != a2 else a3) / length      # max, NaN-propagating
-            if p > top or p != p:
-                top = p                       # NaN is sticky (p > NaN is False)
+            a = a2 if a2 >= a3 or a2 != a2 else a3      # max, NaN-propagating
+            if a > peak or a != a:
+                peak = a                      # NaN is sticky (a > NaN is False)
             if with_noise:
                 at = noise_at + 2 * (b * k + n)
                 m2 = draws[at] * sigma + t2
@@ -362,7 +380,7 @@ def _sample_work(params, first_index, odr_index, n_odr, tips, draws, noise_at, c
                 y3 = _sos_step(sos_sense, zi_sense, 3 * count + b, v3)
                 y4 = _sos_step(sos_drive, zi_drive, b, v2)
                 y5 = _sos_step(sos_drive, zi_drive, count + b, v3)
-            while capture < rows and (ends[capture] if capture < n_odr else k - 1) == n:
+            while capture < rows and ends[capture] == n:
                 captured[capture, 0] = y0
                 captured[capture, 1] = y1
                 captured[capture, 2] = y2
@@ -371,12 +389,13 @@ def _sample_work(params, first_index, odr_index, n_odr, tips, draws, noise_at, c
                 captured[capture, 5] = y5
                 capture += 1
         while window < n_odr:                 # windows past the last sample: empty
-            tops[window] = top
+            tops[window] = _window_top(top, peak, length)
             hits[window] = hit
             window += 1
             top = 0.0
+            peak = -1.0
             hit = False
-        tops[n_odr] = top
+        tops[n_odr] = _window_top(top, peak, length)
         hits[n_odr] = hit
         if single:
             zi_sense[b, 0, 0] = p0
@@ -392,7 +411,7 @@ def _sample_work(params, first_index, odr_index, n_odr, tips, draws, noise_at, c
             zi_drive[count + b, 0, 0] = p5
             zi_drive[count + b, 0, 1] = q5
         for r in range(rows):
-            j = ends[r] if r < n_odr else k - 1
+            j = ends[r]
             if j >= 0:
                 zs = complex(captured[r, 0], captured[r, 1])
                 zr = complex(captured[r, 2], captured[r, 3])
@@ -402,11 +421,11 @@ def _sample_work(params, first_index, odr_index, n_odr, tips, draws, noise_at, c
                 zd = z_state[Z_DRIVE, b]
                 zr = z_state[Z_REF, b]
             if r < n_odr:
-                amp_r = abs(zr)
+                amp_r = cabs(zr)
                 ref = zr.conjugate() / complex(amp_r if amp_r > 0 else 1.0, 0.0)
                 rows_c[r, b] = zs * ref
-                rows_f[r, RF_DRIVE_AMP, b] = abs(zd)
-                rows_f[r, RF_SENSE_AMP, b] = abs(zs)
+                rows_f[r, RF_DRIVE_AMP, b] = cabs(zd)
+                rows_f[r, RF_SENSE_AMP, b] = cabs(zs)
                 rows_f[r, RF_DEFL, b] = tops[r]
                 rows_b[r, RB_READY, b] = flags[F_READY, b]
                 rows_b[r, RB_CLIP, b] = hits[r]
@@ -435,7 +454,7 @@ def _drive_loop(params, h, z_drive, drive, run, flags):
     amps = np.empty(count)
     for i in range(count):
         zd = z_drive[i]
-        amps[i] = abs(zd)
+        amps[i] = cabs(zd)
         drive[D_PHASE, i] = (math.atan2(zd.imag, zd.real) + half_pi + pi) % two_pi - pi
     if closed and h > 0:
         agc_ki = params[P_AGC_KI]
@@ -592,8 +611,9 @@ def _chain_substep(params, matrix, scales, blocks, tip_output, sos_sense, sos_dr
     if not engine_done:
         if bitgen[G_NEXT_UINT64] != 0:
             standard_normal_into(bitgen, draws[:thermal + pickoff])
-        tip_force = np.zeros((count, 2))
-        amplitude = np.zeros((count, 2))
+        forces = np.zeros((2, count, 2))             # one allocation: tip forces, drive amplitudes
+        tip_force = forces[0]
+        amplitude = forces[1]
         if params[P_THERMAL] != 0.0 and h > 0:
             # sqrt(S / 2h), sqrt(2 S / 2h) of the thermomechanical forces
             static2 = math.sqrt(params[P_PSD2] / (2.0 * h))
@@ -612,7 +632,7 @@ def _chain_substep(params, matrix, scales, blocks, tip_output, sos_sense, sos_dr
         carrier = np.empty((count, k), dtype=np.complex128)
         status = bank_advance(matrix, int(params[P_N_COEFFS]), scales, blocks, tip_output,
                               params[P_UNDAMPED] != 0.0, w, inputs[1], tip_force, inputs[2], amplitude, spring,
-                              drive[D_OMEGA], drive[D_THETA], h, np.empty(0), True, first_offset,
+                              drive[D_OMEGA], drive[D_THETA], h, draws[:0], True, first_offset,
                               params[P_SPACING], k, params[P_REGULAR], OP_CACHED, packed, key, info, states,
                               states, tips, carrier)
         if status != BANK_OK:
@@ -816,6 +836,7 @@ SUBSTEP_DEPENDENCIES = [os.path.join(_HERE, "_normal_kernel.py"),
                         os.path.join(_HERE, "..", "physics", "closed_form.py"),
                         os.path.join(_HERE, "..", "physics", "_exprel_kernel.py"),
                         os.path.join(_HERE, "..", "physics", "_modal_kernel.py"),
+                        os.path.join(_HERE, "..", "physics", "_hypot_kernel.py"),
                         os.path.join(_HERE, "_kernel_layout.py")]
 #: Every file compiled into ``triad_substep``: the stale-cache dependencies of its callers' modules.
 TRIAD_SUBSTEP_SOURCES = [os.path.join(_HERE, "kernels.py"), *SUBSTEP_DEPENDENCIES]
