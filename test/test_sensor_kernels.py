@@ -392,3 +392,32 @@ def test_numpy_backend_does_not_import_numba(tmp_path, repo_root):
     done = subprocess.run([sys.executable, "-c", code], env=env, cwd=tmp_path, capture_output=True, text=True,
                           timeout=300)
     assert done.returncode == 0, done.stderr
+
+
+def test_adc_codes_from_the_reciprocal_are_the_divisions():
+    """The ADC code from value * (1 / lsb) (with the division near ties) is rint(value / lsb), bit for bit."""
+    numba = pytest.importorskip("numba")
+    code_of = sensor_kernels._adc_code           # the kernel's helper (inline in _sample_work)
+
+    @numba.njit
+    def mismatches(values, lsb):
+        inverse = 1.0 / lsb
+        bad = 0
+        for v in values:
+            got = code_of(v, lsb, inverse)
+            want = np.rint(v / lsb)
+            if not (got == want and math.copysign(1.0, got) == math.copysign(1.0, want)):
+                bad += 1
+        return bad
+
+    rng = np.random.default_rng(3)
+    electronics = ElectronicsConfig()
+    for lsb in (electronics.sense_adc_full_scale_m / 2 ** 15, electronics.drive_adc_full_scale_m / 2 ** 15,
+                1e-11 / 3.0, 0.1, 3.0):
+        codes = rng.integers(-2 ** 15, 2 ** 15, 400_000).astype(float)
+        ties = (codes + 0.5) * lsb                               # at and around the half-LSB ties
+        near = np.concatenate([np.nextafter(ties, np.inf), np.nextafter(ties, -np.inf), ties,
+                               np.nextafter(np.nextafter(ties, np.inf), np.inf)])
+        spread = rng.uniform(-2 ** 15, 2 ** 15, 400_000) * lsb
+        signed_zero = np.array([0.0, -0.0, 0.49 * lsb, -0.49 * lsb, 0.5 * lsb, -0.5 * lsb])
+        assert mismatches(np.concatenate([near, spread, signed_zero]), lsb) == 0, lsb

@@ -214,6 +214,22 @@ def _sos_step(sos, zi, row, x):
 
 
 @numba.njit(cache=True, inline="always")
+def _adc_code(value, lsb, inv_lsb):
+    """Return rint(value / lsb), the ADC code, from the product with ``inv_lsb`` = 1 / lsb where that is exact.
+
+    The product q = value inv_lsb is within 3 ulps (|q| 3.1e-16) of the rounded quotient; away
+    from the half-integers by more than that, both round to the same integer, so the division
+    (~4x a product's cost, one per raw sample and channel) is made only for the rare q within
+    1e-15 |q| of a tie: the same code bit for bit, sign of zero included.
+    """
+    q = value * inv_lsb
+    code = np.rint(q)
+    if abs(abs(q - code) - 0.5) <= 1e-15 * abs(q):
+        code = np.rint(value / lsb)
+    return code
+
+
+@numba.njit(cache=True, inline="always")
 def _window_top(top, peak, length):
     """Return a window's max |u| / L: the larger of its start value ``top`` and ``peak`` / L.
 
@@ -252,6 +268,8 @@ def _sample_work(params, first_index, odr_index, n_odr, tips, draws, noise_at, c
     lsb2 = params[P_LSB2]
     lsb3 = params[P_LSB3]
     quantise = params[P_QUANTISE] != 0.0
+    inv_lsb2 = 1.0 / lsb2 if quantise else 0.0
+    inv_lsb3 = 1.0 / lsb3 if quantise else 0.0
     length = params[P_LENGTH]
     with_noise = noise_at >= 0
     for n in range(k):
@@ -343,8 +361,8 @@ def _sample_work(params, first_index, odr_index, n_odr, tips, draws, noise_at, c
                 hit = True
                 m3 = fs3 if m3 > 0.0 else -fs3
             if quantise:
-                m2 = np.rint(m2 / lsb2) * lsb2
-                m3 = np.rint(m3 / lsb3) * lsb3
+                m2 = _adc_code(m2, lsb2, inv_lsb2) * lsb2
+                m3 = _adc_code(m3, lsb3, inv_lsb3) * lsb3
             measured[b, n, 0] = m2
             measured[b, n, 1] = m3
             c = carrier[b, n]
