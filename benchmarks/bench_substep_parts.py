@@ -12,8 +12,9 @@ loops: the least disturbed on a shared machine):
 - **electronics**: the raw-sample work (noise add, ADC, I/Q products, the low-passes, the ODR
   phasors: ``_sample_work``).
 
-full - (the four parts) is the rest: feature rows, beam inputs, drive loops, readings, calls.
-Compare two trees by running this script with each on ``PYTHONPATH``, alternately.
+full - (the four parts) is the rest: feature rows, beam inputs, drive loops, readings, calls;
+each part is also printed as its share of the full sub-step. Compare two trees by running this
+script with each on ``PYTHONPATH``, alternately.
 
 Run: ``PYTHONPATH=$PWD .venv/bin/python benchmarks/bench_substep_parts.py [--calls N] [--runs R]``
 """
@@ -202,6 +203,9 @@ def main() -> None:
     print(f"triad sub-step parts, K = {k} raw samples x {count} beams, CPU us per call (min of {args.runs} x "
           f"{args.calls}; load average {os.getloadavg()[0]:.2f})")
     print("  " + "  ".join(f"{name} {value:.2f}" for name, value in best.items()) + f"  rest {rest:.2f}")
+    shares = {name: value for name, value in best.items() if name != "full"} | {"rest": rest}
+    print("  share of the full sub-step: " + "  ".join(f"{name} {value / best['full']:.0%}"
+                                                    for name, value in shares.items()))
     del triad                                 # (alive until here: the arenas point into its Generators)
 
 
