@@ -69,3 +69,17 @@ def test_an_output_the_handler_cannot_write_exits_two(tmp_path, capsys, monkeypa
     code, out, err = run(["demo"], capsys)
     assert code == 2 and out == ""
     assert err == f"gyro-sim: error: {tmp_path / 'out.csv'}: Permission denied\n"
+
+
+def test_an_output_folder_that_cannot_be_checked_is_a_usage_error(tmp_path, capsys, monkeypatch):
+    from pathlib import Path
+    real_exists = Path.exists
+
+    def no_search_permission(path, *args, **kwargs):
+        if "locked" in str(path):
+            raise PermissionError(13, "Permission denied", str(path))
+        return real_exists(path, *args, **kwargs)
+    monkeypatch.setattr(Path, "exists", no_search_permission)
+    code, out, err = run(["budget", "--out", str(tmp_path / "locked" / "out")], capsys)
+    assert code == 2 and out == "" and "Traceback" not in err
+    assert err.strip().splitlines()[-1].endswith("Permission denied"), err

@@ -119,6 +119,28 @@ def test_the_input_is_recorded_once_per_process_and_bag(tmp_path, monkeypatch, n
     assert replay_input(str(second), TOPIC, rate).inputs == 60 and len(calls) == 2
 
 
+
+def test_a_bag_rewritten_at_the_same_path_is_read_again(tmp_path, nominal):
+    """The cache key follows the files (size, mtime), and the run identity their content."""
+    import shutil
+
+    from gyro_sim_ros.population.replay_input import bag_identity
+    rate = nominal.electronics.output_rate_hz
+    path = tmp_path / "bag"
+    _write_bag(path, START_NS + PERIOD_NS * np.arange(50), np.tile([0.0, 0.0, 0.1], (50, 1)))
+    first_identity = bag_identity(path)
+    first = replay_input(str(path), TOPIC, rate)
+    shutil.rmtree(path)
+    _write_bag(path, START_NS + PERIOD_NS * np.arange(50), np.tile([0.0, 0.0, -0.3], (50, 1)))
+    again = replay_input(str(path), TOPIC, rate)
+    assert again is not first
+    assert again.segments[0].motions.angular_velocity[0, 2] == -0.3
+    assert bag_identity(path) != first_identity
+    mcap = next(path.glob("*.mcap"))
+    whole = bag_identity(path)
+    mcap.write_bytes(mcap.read_bytes()[: mcap.stat().st_size // 2])      # truncated in place
+    assert bag_identity(path) != whole
+
 def test_a_negative_block_size_is_refused(tmp_path, eventful, nominal, calibration):
     tolerances = load_tolerances("surface_micromachined", nominal)
     with pytest.raises(InputError, match="block_inputs"):

@@ -3,8 +3,7 @@
 import numpy as np
 import pytest
 
-from gyro_sim_ros.motion_input.frames import STANDARD_GRAVITY_M_S2
-from gyro_sim_ros.physics.motion import BaseMotion
+from gyro_sim_ros.physics.motion import STANDARD_GRAVITY_M_S2, BaseMotion
 from gyro_sim_ros.sensor import characterize as single
 from gyro_sim_ros.sensor import rig
 from gyro_sim_ros.sensor.calibration import calibrate

@@ -2,7 +2,8 @@
 
 * every ``test/test_*.py`` named in README.md, docs/*.md or a module of the package (docstrings,
   comments) is a file of test/: a renamed test file leaves no pointer to nothing behind;
-* standard gravity is one constant, ``motion_input.frames.STANDARD_GRAVITY_M_S2``: no other module
+* standard gravity is one constant, ``physics.motion.STANDARD_GRAVITY_M_S2``
+  (the physics layer: sensor and input both use it): no other module
   writes the number 9.80665 as a literal (docstrings may quote it).
 """
 
@@ -48,7 +49,7 @@ def test_the_reference_check_sees_a_wrong_name(tmp_path):
 
 
 def test_standard_gravity_is_one_constant():
-    frames = PACKAGE / "motion_input" / "frames.py"
+    frames = PACKAGE / "physics" / "motion.py"
     found = {str(path.relative_to(REPO)): lines for path in sorted(PACKAGE.rglob("*.py"))
              if path != frames and (lines := gravity_literals(path))}
     assert found == {}

@@ -61,12 +61,15 @@ def output_folder(text: str) -> str:
     then fail to write.
     """
     path = Path(text)
-    for part in (path, *path.parents):
-        if part.exists():
-            if not part.is_dir():
-                where = "" if part == path else f" ({str(part)!r} is a file)"
-                raise argparse.ArgumentTypeError(f"{text!r} is not a folder{where}")
-            break
+    try:
+        for part in (path, *path.parents):
+            if part.exists():
+                if not part.is_dir():
+                    where = "" if part == path else f" ({str(part)!r} is a file)"
+                    raise argparse.ArgumentTypeError(f"{text!r} is not a folder{where}")
+                break
+    except OSError as error:            # e.g. a parent folder without search permission
+        raise argparse.ArgumentTypeError(f"{text!r}: {error.strerror or error}") from None
     return text
 
 

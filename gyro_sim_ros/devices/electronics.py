@@ -28,7 +28,7 @@ from gyro_sim_ros.devices.datasheet import Datasheet
 from gyro_sim_ros.devices.design import BeamDesign
 from gyro_sim_ros.devices.model import Mechanics
 from gyro_sim_ros.errors import ParameterError
-from gyro_sim_ros.motion_input.frames import STANDARD_GRAVITY_M_S2
+from gyro_sim_ros.physics.motion import STANDARD_GRAVITY_M_S2
 from gyro_sim_ros.sensor.config import DeviceConfig, DriveConfig, ElectronicsConfig, NoiseConfig, SensorConfig
 from gyro_sim_ros.sensor.rate_noise import rate_noise_transfers
 

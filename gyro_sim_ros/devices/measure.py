@@ -30,7 +30,7 @@ import numpy as np
 
 from gyro_sim_ros.devices.bias_floor import FLICKER_FLOOR, allan_relative_sigma, flat_point
 from gyro_sim_ros.devices.electronics import minus_3db_hz
-from gyro_sim_ros.motion_input.frames import STANDARD_GRAVITY_M_S2
+from gyro_sim_ros.physics.motion import STANDARD_GRAVITY_M_S2
 from gyro_sim_ros.sensor.calibration import Calibration, calibrate
 from gyro_sim_ros.sensor.characterize import allan, bandwidth, bias_model_series, g_sensitivity, settling_times
 from gyro_sim_ros.sensor.config import SensorConfig, rad_s_to_deg_h

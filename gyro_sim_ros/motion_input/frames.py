@@ -51,11 +51,8 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from gyro_sim_ros.errors import InputError, ParameterError
-from gyro_sim_ros.physics.motion import BaseMotion, cross3
+from gyro_sim_ros.physics.motion import STANDARD_GRAVITY_M_S2, BaseMotion, cross3
 from gyro_sim_ros.physics.validation import finite_vector, real_scalar
-
-STANDARD_GRAVITY_M_S2 = 9.80665
-"""Standard gravity g_n [m/s^2] (CGPM 1901), the magnitude used for g."""
 
 QUATERNION_NORM_TOLERANCE = 1e-2
 """Largest accepted |‖q‖ - 1| of an orientation or mounting quaternion (1 %)."""

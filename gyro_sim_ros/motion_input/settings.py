@@ -11,7 +11,7 @@ import enum
 from dataclasses import dataclass
 
 from gyro_sim_ros.errors import ParameterError
-from gyro_sim_ros.motion_input.frames import STANDARD_GRAVITY_M_S2
+from gyro_sim_ros.physics.motion import STANDARD_GRAVITY_M_S2
 from gyro_sim_ros.physics.validation import real_scalar
 
 

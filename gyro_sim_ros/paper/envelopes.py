@@ -23,7 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from gyro_sim_ros.errors import InputError, parse_problem
-from gyro_sim_ros.motion_input.frames import STANDARD_GRAVITY_M_S2
+from gyro_sim_ros.physics.motion import STANDARD_GRAVITY_M_S2
 
 
 @dataclass(frozen=True)

@@ -41,7 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gyro_sim_ros.errors import InputError
-from gyro_sim_ros.motion_input.frames import STANDARD_GRAVITY_M_S2
+from gyro_sim_ros.physics.motion import STANDARD_GRAVITY_M_S2
 from gyro_sim_ros.scenarios import Scenario, get_scenario, iter_scenario
 
 PEAK_RATE_HZ = 2000.0

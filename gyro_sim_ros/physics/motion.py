@@ -20,6 +20,9 @@ from gyro_sim_ros.errors import InputError
 from gyro_sim_ros.physics.validation import finite_vector
 
 _ZERO3 = (0.0, 0.0, 0.0)
+STANDARD_GRAVITY_M_S2 = 9.80665
+"""Standard gravity g_n [m/s^2] (CGPM 1901), the magnitude used for g."""
+
 _FIELDS = ("velocity", "acceleration", "angular_velocity", "angular_acceleration", "gravity")
 _PACK15 = struct.Struct("15d").pack
 

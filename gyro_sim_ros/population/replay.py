@@ -33,14 +33,13 @@ from typing import NamedTuple
 
 import numpy as np
 
-from gyro_sim_ros.bag._rosbag2 import bag_reader, messages, recovery_of
-from gyro_sim_ros.bag.replay import ReplayInput, advance_input, pipeline_of, replay_bag
-from gyro_sim_ros.bag.summary import ReplayTally
+from gyro_sim_ros.bag._rosbag2 import bag_reader, recovery_of
+from gyro_sim_ros.bag.replay import ReplayInput, pipeline_of, replay_bag
 from gyro_sim_ros.errors import InputError
 from gyro_sim_ros.pipeline import MODEL_T0_NS
 from gyro_sim_ros.population.characterize import factory_calibration
 from gyro_sim_ros.population.commands import population_identity
-from gyro_sim_ros.population.replay_input import bag_identity, replay_input
+from gyro_sim_ros.population.replay_input import bag_identity, replay_input, run_bag
 from gyro_sim_ros.population.replay_plots import plot_replay
 from gyro_sim_ros.population.replay_stats import ErrorStatistics
 from gyro_sim_ros.population.runner import DEFAULT_CHUNK_SIZE, run_population
@@ -138,16 +137,9 @@ def _replay_per_input(job: ReplayJob, devices: list[ReplayDevice]) -> tuple[Erro
     """Run the reference: the bag decoded here, each input through the node's pipeline to the fleet."""
     pipeline = pipeline_of(functools.partial(_fleet, job, devices), job.nominal.electronics.output_rate_hz)
     statistics = ErrorStatistics(len(devices), MODEL_T0_NS / 1e9)
-    tally = ReplayTally()
-    with bag_reader(job.bag) as reader:
-        source = ReplayInput.resolve(reader, Path(job.bag), job.topic)
-        for _, log_ns, data in messages(reader, source.connections, source.path):
-            tally.count_input(log_ns)
-            advance = advance_input(source, pipeline, data, log_ns, tally)
-            if advance is not None:
-                statistics.add(advance.stamps, advance.floats, advance.flags)
-    rejected = sum(tally.rejected.values()) + sum(pipeline.estimator.counts.values())
-    return statistics, {"inputs": tally.inputs, "rejected_inputs": rejected, "resets": pipeline.resets}
+    inputs, rejected = run_bag(job.bag, job.topic, pipeline,
+                               lambda advance: statistics.add(advance.stamps, advance.floats, advance.flags))
+    return statistics, {"inputs": inputs, "rejected_inputs": rejected, "resets": pipeline.resets}
 
 
 def replay_population(bag: Path, tolerances: ToleranceSet, nominal: SensorConfig, n_devices: int, seed: int,

@@ -15,7 +15,8 @@ A chunk then builds its fleet at each segment's start and steps it through the s
 blocks of inputs with ``GyroFleet.update_block`` (one compiled call per block for every
 device), which is the loop of ``update_rows`` bit for bit: the readings of the per-input
 path. The result is cached per process (a Dask worker keeps it across its chunks), keyed by
-the bag's path and identity (:func:`bag_identity`), the topic and the output rate.
+the bag's path and its files' names, sizes and modification times (:func:`bag_stamp`), the
+topic and the output rate.
 """
 
 from __future__ import annotations
@@ -23,7 +24,6 @@ from __future__ import annotations
 import dataclasses
 import functools
 import hashlib
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -32,8 +32,8 @@ import numpy as np
 from gyro_sim_ros.bag._rosbag2 import bag_reader, messages
 from gyro_sim_ros.bag.replay import ReplayInput, advance_input, pipeline_of
 from gyro_sim_ros.bag.summary import ReplayTally
-from gyro_sim_ros.errors import InputError
 from gyro_sim_ros.physics.motion import BaseMotion, MotionBlock
+from gyro_sim_ros.sensor.fleet import checked_input
 
 MOTION_FIELDS = dataclasses.fields(MotionBlock)
 STACKED_MOTIONS = 10_000
@@ -42,18 +42,33 @@ CACHED_INPUTS = 2
 """Bags (or topics) whose replay input a process keeps."""
 
 
-def bag_identity(path: Path) -> str:
-    """SHA-256 of a bag folder's metadata.yaml (its files, sizes and message counts).
+def _bag_files(path: Path) -> list[Path]:
+    return [path] if path.is_file() else sorted(f for f in path.iterdir() if f.is_file())
 
-    A bag without one (a recorder killed before it wrote it; a bare .mcap file): of its
-    files' names and sizes.
+
+def bag_identity(path: Path) -> str:
+    """SHA-256 of a bag's content: every file of the folder (metadata.yaml, the .mcap), or the bare file.
+
+    The run identity of ``population replay`` (``run.json``: a resume over another bag, or
+    the same bag re-recorded or truncated at the same path, is refused). Reads the whole bag
+    once (~1 s per GB).
     """
-    path = Path(path)
-    metadata = path / "metadata.yaml"
-    if metadata.is_file():
-        return hashlib.sha256(metadata.read_bytes()).hexdigest()
-    files = [path] if path.is_file() else sorted(f for f in path.iterdir() if f.is_file())
-    return hashlib.sha256("\n".join(f"{f.name} {f.stat().st_size}" for f in files).encode()).hexdigest()
+    digest = hashlib.sha256()
+    for file in _bag_files(Path(path)):
+        digest.update(f"{file.name} {file.stat().st_size}\n".encode())
+        with file.open("rb") as stream:
+            for block in iter(lambda: stream.read(1 << 20), b""):
+                digest.update(block)
+    return digest.hexdigest()
+
+
+def bag_stamp(path: Path) -> tuple:
+    """Return the names, sizes and modification times [ns] of a bag's files: the per-process cache key.
+
+    Cheap (no read), so a worker checks it for every chunk; a bag re-recorded or cut at the
+    same path changes it.
+    """
+    return tuple((f.name, f.stat().st_size, f.stat().st_mtime_ns) for f in _bag_files(Path(path)))
 
 
 @dataclass(frozen=True)
@@ -107,11 +122,7 @@ class InputRecorder:
         self.stacked: list[MotionBlock] = []
 
     def update_rows(self, stamp_s: float, motion: BaseMotion) -> tuple[list, list, list]:
-        if not isinstance(motion, BaseMotion):
-            raise InputError("motion must be a BaseMotion")
-        stamp = float(stamp_s)
-        if not math.isfinite(stamp) or stamp < self.time_s - 1e-12:
-            raise InputError(f"stamp {stamp!r} is before the fleet time {self.time_s!r}")
+        stamp = checked_input(stamp_s, motion, self.time_s)
         self.stamps.append(stamp)
         self.motions.append(motion)
         if len(self.motions) == STACKED_MOTIONS:
@@ -135,26 +146,37 @@ def record_inputs(bag: str, topic: str, output_rate_hz: float) -> ReplayInputs:
         recorders.append(InputRecorder(start_time_s))
         return recorders[-1]
     pipeline = pipeline_of(make_recorder, output_rate_hz)
+    inputs, rejected = run_bag(bag, topic, pipeline)
+    return ReplayInputs(tuple(r.segment() for r in recorders if r.stamps), inputs, rejected, pipeline.resets)
+
+
+def run_bag(bag: str, topic: str, pipeline, on_advance=None) -> tuple[int, int]:
+    """Feed ``bag``'s input ``topic`` through ``pipeline`` as ``bag replay`` does; return (inputs, rejected).
+
+    ``on_advance`` (optional) gets each advance of the triad (its stamps and readings);
+    ``rejected`` counts the decoders' and the estimator's rejections.
+    """
     tally = ReplayTally()
     with bag_reader(bag) as reader:
         source = ReplayInput.resolve(reader, Path(bag), topic)
         for _, log_ns, data in messages(reader, source.connections, source.path):
             tally.count_input(log_ns)
-            advance_input(source, pipeline, data, log_ns, tally)
-    rejected = sum(tally.rejected.values()) + sum(pipeline.estimator.counts.values())
-    return ReplayInputs(tuple(r.segment() for r in recorders if r.stamps), tally.inputs, rejected, pipeline.resets)
+            advance = advance_input(source, pipeline, data, log_ns, tally)
+            if advance is not None and on_advance is not None:
+                on_advance(advance)
+    return tally.inputs, sum(tally.rejected.values()) + sum(pipeline.estimator.counts.values())
 
 
 @functools.lru_cache(maxsize=CACHED_INPUTS)
-def _cached_inputs(bag: str, identity: str, topic: str, output_rate_hz: float) -> ReplayInputs:
+def _cached_inputs(bag: str, stamp: tuple, topic: str, output_rate_hz: float) -> ReplayInputs:
     return record_inputs(bag, topic, output_rate_hz)
 
 
 def replay_input(bag: str, topic: str, output_rate_hz: float) -> ReplayInputs:
-    """Return :func:`record_inputs` of the bag, cached in this process by its path and identity."""
+    """Return :func:`record_inputs` of the bag, cached in this process by its path and :func:`bag_stamp`."""
     path = str(Path(bag).resolve())
-    return _cached_inputs(path, bag_identity(Path(path)), topic, float(output_rate_hz))
+    return _cached_inputs(path, bag_stamp(Path(path)), topic, float(output_rate_hz))
 
 
-__all__ = ["CACHED_INPUTS", "STACKED_MOTIONS", "InputRecorder", "ReplayInputs", "Segment", "bag_identity",
-           "record_inputs", "replay_input"]
+__all__ = ["CACHED_INPUTS", "STACKED_MOTIONS", "InputRecorder", "ReplayInputs", "Segment", "bag_identity", "bag_stamp",
+           "record_inputs", "replay_input", "run_bag"]

@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gyro_sim_ros.errors import InputError, ParameterError
-from gyro_sim_ros.motion_input.frames import STANDARD_GRAVITY_M_S2
+from gyro_sim_ros.physics.motion import STANDARD_GRAVITY_M_S2
 from gyro_sim_ros.physics.validation import real_scalar
 from gyro_sim_ros.scenarios.attitude import integrate_orientation_floats
 from gyro_sim_ros.scenarios.jets import Jet, Time

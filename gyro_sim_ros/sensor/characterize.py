@@ -12,8 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gyro_sim_ros.motion_input.frames import STANDARD_GRAVITY_M_S2
-from gyro_sim_ros.physics.motion import BaseMotion
+from gyro_sim_ros.physics.motion import STANDARD_GRAVITY_M_S2, BaseMotion
 from gyro_sim_ros.sensor.bias import gauss_markov_sigma_rad_s
 from gyro_sim_ros.sensor.calibration import Calibration, calibrate, lock_drive
 from gyro_sim_ros.sensor.chain import SensorChain

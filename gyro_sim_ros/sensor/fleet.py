@@ -45,6 +45,19 @@ def nominal_calibration(calibration: Calibration, config: SensorConfig) -> Calib
     return dataclasses.replace(calibration, config=config)
 
 
+
+def checked_input(stamp_s: float, motion: BaseMotion, time_s: float) -> float:
+    """Return the stamp of an input the fleet accepts at fleet time ``time_s`` [s]; else raise InputError.
+
+    A BaseMotion at a finite stamp not before the fleet time (the same input may repeat).
+    """
+    if not isinstance(motion, BaseMotion):
+        raise InputError("motion must be a BaseMotion")
+    stamp = float(stamp_s)
+    if not math.isfinite(stamp) or stamp < time_s - 1e-12:
+        raise InputError(f"stamp {stamp!r} is before the fleet time {time_s!r}")
+    return stamp
+
 class GyroFleet:
     """D device triads stepped together (module docstring).
 
@@ -119,11 +132,7 @@ class GyroFleet:
         flags : ndarray (D, R, 3, 3) bool
             Per device and reading drive_ready, saturated, large_deflection per axis.
         """
-        if not isinstance(motion, BaseMotion):
-            raise InputError("motion must be a BaseMotion")
-        stamp = float(stamp_s)
-        if not math.isfinite(stamp) or stamp < self.time_s - 1e-12:
-            raise InputError(f"stamp {stamp!r} is before the fleet time {self.time_s!r}")
+        stamp = checked_input(stamp_s, motion, self.time_s)
         if stamp > self.time_s:
             if self._kernel is not None:
                 stamps, floats, flags = self._kernel.update_rows(stamp, motion)
@@ -186,4 +195,5 @@ class GyroFleet:
         return stamps, np.stack(floats), np.stack(flags)
 
 
-__all__ = ["GyroFleet", "nominal_calibration", "RATE_FIELD", "TRUE_RATE_FIELD", "READY_FLAG", "SATURATED_FLAG"]
+__all__ = ["GyroFleet", "checked_input", "nominal_calibration",
+           "RATE_FIELD", "TRUE_RATE_FIELD", "READY_FLAG", "SATURATED_FLAG"]

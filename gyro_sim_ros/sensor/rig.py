@@ -21,8 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gyro_sim_ros.motion_input.frames import STANDARD_GRAVITY_M_S2
-from gyro_sim_ros.physics.motion import BaseMotion
+from gyro_sim_ros.physics.motion import STANDARD_GRAVITY_M_S2, BaseMotion
 from gyro_sim_ros.sensor.calibration import Calibration, lock_drive
 from gyro_sim_ros.sensor.chain import SensorChain
 from gyro_sim_ros.sensor.config import NoiseConfig, SensorConfig
