@@ -55,6 +55,31 @@ def convolution(e_rate, e_c, diff, inverse, tau, near):
 
 
 @numba.njit(cache=True)
+def exponentials_into(rate, taus, n_samples, use_grid, first, spacing, out):
+    """out[k] = e^{rate taus[k]}, k <= n_samples; on a grid from two short tables, not an exp per sample.
+
+    On the grid taus[k] = first + spacing k (k < n_samples), e^{rate taus[k]} = far[k // m]
+    near[k % m] with m = ceil(sqrt(n_samples)): ~2 sqrt(K) complex exponentials instead of K,
+    each factor within an ulp or so, the product within a few (rounding only: the near
+    resonant form's divided differences keep their ~1e-13 of the state scale,
+    test_exprel_kernel). The last entry (the step's end, off the grid) is a direct exponential.
+    """
+    if not use_grid or n_samples < 4:
+        for k in range(n_samples + 1):
+            out[k] = cmath.exp(rate * taus[k])
+        return
+    m = int(math.ceil(math.sqrt(n_samples)))
+    near = np.empty(m, dtype=np.complex128)
+    for j in range(m):
+        near[j] = cmath.exp(rate * (spacing * j))
+    for i in range((n_samples + m - 1) // m):
+        far = cmath.exp(rate * (first + spacing * (m * i)))
+        for j in range(min(m, n_samples - m * i)):
+            out[m * i + j] = far * near[j]
+    out[n_samples] = cmath.exp(rate * taus[n_samples])
+
+
+@numba.njit(cache=True)
 def near_resonant_into(packed, states, b, g, omega, phase0, duration, offsets, use_grid, first, spacing,
                        n_grid, carrier, tips, new_states):
     """Write tips (B, K, 2), end states (B, s) and, on a grid, the carrier (B, K) of one step.
@@ -62,8 +87,9 @@ def near_resonant_into(packed, states, b, g, omega, phase0, duration, offsets, u
     Arguments as ``kernels.propagate_half_into`` (``packed`` the half operator: vectors,
     inverse_t, tip_vectors, rates); samples at ``offsets`` (K,) or on the grid first + j
     spacing, j < ``n_grid`` (``use_grid``). Every sample costs one complex exponential per
-    mode and one for the drive; the divisions by lambda - c and e^{i phi0} of ``bank_modal``
-    are products with reciprocals formed once per step (a few ulps apart: rounding only).
+    mode and one for the drive (on a grid from two short tables, :func:`exponentials_into`);
+    the divisions by lambda - c and e^{i phi0} of ``bank_modal`` are products with reciprocals
+    formed once per step (a few ulps apart: rounding only).
     """
     count, half = packed.shape[0], packed.shape[2]
     vectors, inverse_t, tip_vectors, rates, _ = packed_views(packed, states.shape[1])
@@ -82,6 +108,8 @@ def near_resonant_into(packed, states, b, g, omega, phase0, duration, offsets, u
     near = np.empty((half, 3), dtype=np.bool_)
     inverse = np.empty((half, 3), dtype=np.complex128)
     eta = np.empty(half, dtype=np.complex128)
+    e_rates = np.empty((half, n_samples + 1), dtype=np.complex128)
+    e_spins = np.empty(n_samples + 1, dtype=np.complex128)
     for beam in range(count):
         spin = complex(0.0, omega[beam])
         rot = cmath.exp(complex(0.0, phase0[beam]))
@@ -95,13 +123,15 @@ def near_resonant_into(packed, states, b, g, omega, phase0, duration, offsets, u
             for j, diff in enumerate((lam, lam - spin, lam + spin)):      # lambda - c, c = 0, +i w, -i w
                 near[c, j] = abs(diff) * tau_max < _EXPREL_SWITCH
                 inverse[c, j] = 0j if near[c, j] else 1.0 / diff
+            exponentials_into(lam, taus, n_samples, use_grid, first, spacing, e_rates[c])
+        exponentials_into(spin, taus, n_samples, use_grid, first, spacing, e_spins)
         for k in range(n_samples + 1):
             tau = taus[k]
-            e_plus = cmath.exp(spin * tau)
+            e_plus = e_spins[k]
             e_minus = e_plus.conjugate()            # exp(-i w tau), exactly (cos even, sin odd)
             for c in range(half):
                 lam = rates[beam, c]
-                e_rate = cmath.exp(lam * tau)
+                e_rate = e_rates[c, k]
                 conv0 = convolution(e_rate, 1.0 + 0j, lam, inverse[c, 0], tau, near[c, 0])
                 conv1 = convolution(e_rate, e_plus, lam - spin, inverse[c, 1], tau, near[c, 1])
                 conv2 = convolution(e_rate, e_minus, lam + spin, inverse[c, 2], tau, near[c, 2])
