@@ -175,3 +175,21 @@ def test_near_resonant_step_matches_the_matrix_exponential(backend, grid):
                                      np.append(taus, H))
             close(tips[beam], exact[:-1] @ form.tip_output.T, f"tips vs expm, Q {quality_factor:g}", 1e-11)
             close(end[beam], exact[-1], f"end state vs expm, Q {quality_factor:g}", 1e-11)
+
+
+@pytest.mark.parametrize("n_samples", [1, 3, 4, 5, 84, 85, 334])
+def test_the_tabled_exponentials_are_the_direct_ones_to_a_few_ulps(n_samples):
+    """exponentials_into on a grid (two tables) = e^{rate tau} per sample, the step's end direct."""
+    from gyro_sim_ros.physics import _exprel_kernel
+    first, spacing, duration = 3.1e-6, 1.19e-5, 1e-3
+    taus = np.append(first + spacing * np.arange(n_samples), duration)
+    for rate in (complex(-5.2, 6.6e4), complex(-0.01, -6.59e4), complex(-30.0, 1.3e5), 2j * np.pi * 1.05e4):
+        out = np.empty(n_samples + 1, dtype=np.complex128)
+        _exprel_kernel.exponentials_into(rate, taus, n_samples, True, first, spacing, out)
+        direct = np.exp(rate * taus)
+        # both are e^{rate tau} to the rounding of their argument: a phase |rate tau| of 66 rad
+        # is known to ~ulp(66) = 1.4e-14 whichever way its sum is formed (the tables add
+        # spacing j to first + spacing m i), so the bound is a few ulps of the argument
+        bound = 4 * np.finfo(float).eps * (1.0 + np.abs(rate * taus)) * np.abs(direct)
+        assert np.all(np.abs(out - direct) <= bound), np.max(np.abs(out - direct) / bound)
+        assert abs(out[-1] - np.exp(rate * duration)) <= bound[-1]    # the end (off the grid): direct

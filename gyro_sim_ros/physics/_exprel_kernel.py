@@ -60,9 +60,9 @@ def exponentials_into(rate, taus, n_samples, use_grid, first, spacing, out):
 
     On the grid taus[k] = first + spacing k (k < n_samples), e^{rate taus[k]} = far[k // m]
     near[k % m] with m = ceil(sqrt(n_samples)): ~2 sqrt(K) complex exponentials instead of K,
-    each factor within an ulp or so, the product within a few (rounding only: the near
-    resonant form's divided differences keep their ~1e-13 of the state scale,
-    test_exprel_kernel). The last entry (the step's end, off the grid) is a direct exponential.
+    equal to the direct ones to a few ulps of the argument |rate tau| (its sum formed another
+    way; rounding only: the near resonant form's divided differences keep their ~1e-13 of the
+    state scale, test_exprel_kernel). The last entry (the step's end, off the grid) is a direct exponential.
     """
     if not use_grid or n_samples < 4:
         for k in range(n_samples + 1):
