@@ -160,18 +160,19 @@ class BatchedWriter:
 
     def flush(self) -> None:
         """Write the buffered messages, then raise a noted interrupt."""
-        batch, self.pending = self.pending, []
-        if batch:
-            write_batch(self.writer, batch)
+        self._write_pending()
         raise_if_interrupted()
 
     def write_frames(self, frames: MessageFrames) -> None:
         """Write the buffered messages, then ``frames`` (whole samples), then raise a noted interrupt."""
+        self._write_pending()
+        write_frames(self.writer, frames)
+        raise_if_interrupted()
+
+    def _write_pending(self) -> None:
         batch, self.pending = self.pending, []
         if batch:
             write_batch(self.writer, batch)
-        write_frames(self.writer, frames)
-        raise_if_interrupted()
 
 
 def write_batch(writer, batch: list) -> None:
@@ -184,8 +185,7 @@ def write_batch(writer, batch: list) -> None:
         for connection, log_ns, data in batch:
             writer.write(connection, log_ns, data)
         return
-    _check_known(writer, {c.id for c, _, _ in batch})
-    write_frames(writer, frames_of_messages([(c.id, ns, data) for c, ns, data in batch]))
+    write_frames(writer, frames_of_messages([(c.id, ns, data) for c, ns, data in batch]))   # checks the ids
 
 
 def _check_known(writer, ids) -> None:

@@ -5,7 +5,7 @@ decoders and pushed through gyro_node's :class:`~gyro_sim_ros.pipeline.InputPipe
 (model time, resets, skips, the motion estimator) to the "triad", here a
 :class:`~gyro_sim_ros.sensor.fleet.GyroFleet` of a chunk's devices. That input path does not
 depend on the devices, so it runs once per process (:mod:`~gyro_sim_ros.population.replay_input`,
-cached by the bag's identity), and each chunk steps its fleet through the recorded inputs
+cached by the bag's path and its files' sizes and times), and each chunk steps its fleet through the recorded inputs
 :data:`BLOCK_INPUTS` at a time (``GyroFleet.update_block``: one compiled call for every
 device and input of a block; the loop of ``update_rows`` bit for bit). ``block_inputs=0``
 runs the reference instead: the bag decoded per chunk, the pipeline driving the fleet input

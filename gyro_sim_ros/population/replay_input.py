@@ -68,7 +68,8 @@ def bag_stamp(path: Path) -> tuple:
     Cheap (no read), so a worker checks it for every chunk; a bag re-recorded or cut at the
     same path changes it.
     """
-    return tuple((f.name, f.stat().st_size, f.stat().st_mtime_ns) for f in _bag_files(Path(path)))
+    stats = [(f.name, f.stat()) for f in _bag_files(Path(path))]
+    return tuple((name, stat.st_size, stat.st_mtime_ns) for name, stat in stats)
 
 
 @dataclass(frozen=True)
