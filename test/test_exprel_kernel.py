@@ -159,6 +159,34 @@ def test_the_two_forms_agree_across_the_switch(sampling):
             close(carrier_e, carrier_c, "carrier", 1e-14)
 
 
+@pytest.mark.parametrize("sampling", ["offsets", "grid"])
+def test_terms_away_from_resonance_may_take_the_coefficient_form(sampling):
+    """The exprel step with every term per sample = with only the resonant ones, to rounding.
+
+    A near-resonant step evaluates the terms within the regular limit of resonance sample by
+    sample and the others in the harmonic-coefficient form; the regular limit inf makes every
+    term per sample (the plain exprel form of ``bank_modal``). Both are exact: they differ by
+    the coefficient form's rounding on the terms kept out, ~eps / (|lambda - c| h) with
+    |lambda - c| h > 0.03 (the other modes, the far spin, the static term).
+    """
+    kernels_or_skip()
+    rng = np.random.default_rng(11)
+    for j, d in enumerate([0.0, 1e-6, 3e-3, 0.02]):
+        _, _, _, operator, states, b, g, omega, phase0 = resonant_step(1e4, np.array([d, -d, 0.5 * d]), 70 + j)
+        offsets = None if sampling == "grid" else np.sort(rng.uniform(0, H, 19))
+        grid = GRID if sampling == "grid" else None
+        regular_t, tips_t, end_t, carrier_t = run_kernel(operator, states, b, g, omega, phase0, offsets, grid,
+                                                         REGULAR_THRESHOLD)
+        regular_a, tips_a, end_a, carrier_a = run_kernel(operator, states, b, g, omega, phase0, offsets, grid,
+                                                         np.inf)
+        assert not regular_t and not regular_a
+        rounding = 20 * EPS / REGULAR_THRESHOLD
+        close(tips_t, tips_a, f"tips, d h {d:.1e}", rounding)
+        close(end_t, end_a, f"end states, d h {d:.1e}", rounding)
+        if grid is not None:
+            close(carrier_t, carrier_a, "carrier", 1e-14)
+
+
 @pytest.mark.parametrize("grid", [None, GRID])
 def test_near_resonant_step_matches_the_matrix_exponential(backend, grid):
     """The exprel form (each backend) against expm of the system augmented with the drive oscillator."""

@@ -1,6 +1,6 @@
 """Numba kernel of the near-resonant (exprel) form of a half-operator step.
 
-The scalar-loop twin of the near-resonant branch of ``propagation.propagate_half_numpy``
+The near-resonant twin of ``propagation.propagate_half_numpy``'s exprel branch
 (``propagation.bank_modal`` on the upper-half modes): for every mode j and sample tau,
 
     eta_j(tau) = e^{lambda_j tau} eta_j(0) + beta_j E(lambda_j, 0, tau)
@@ -10,22 +10,34 @@ The scalar-loop twin of the near-resonant branch of ``propagation.propagate_half
                  = tau e^{c tau} exprel((a - c) tau)                  else (series near 0),
 
 with tau_max the largest sample or end time of the step (the same per-term switch as
-``bank_modal``). No coefficient 1 / (i w - lambda) appears, so a drive at (or within
-0.03 / h of) a rate costs no accuracy; the same operations as the numpy code, element
-by element, so the two differ by rounding only. ``kernels.propagate_half_into`` calls
-:func:`near_resonant_into` where the harmonic-coefficient form would lose digits
-(min(|lambda|, |i w - lambda|) h <= ``propagation.REGULAR_THRESHOLD``).
+``bank_modal``). Only the terms near resonance (|a - c| tau_max <= the regular limit 0.03)
+are evaluated so, sample by sample: no coefficient 1 / (c - a) of those appears, so a drive
+at (or within 0.03 / h of) a rate costs no accuracy. Every other term, algebraically the same
+(e^{a tau} - e^{c tau}) / (a - c), is taken into the harmonic-coefficient form of the regular
+steps (``_harmonic_kernel.py``), whose rounding there is ~eps / (|a - c| tau_max) of the
+response, below 1e-13 of the state scale. ``kernels.propagate_half_into`` calls
+:func:`near_resonant_into` where the harmonic-coefficient form of the whole bank would lose
+digits (min(|lambda|, |i w - lambda|) h <= ``propagation.REGULAR_THRESHOLD``); it agrees with
+``bank_modal`` to rounding.
 """
 
 from __future__ import annotations
 
 import cmath
 import math
+import os
 
 import numba
 import numpy as np
 
+from gyro_sim_ros.physics._harmonic_kernel import (
+    harmonic_scratch,
+    harmonic_tips_into,
+    sample_scale,
+    uniform_layout,
+)
 from gyro_sim_ros.physics._modal_kernel import modal_projection, packed_views, physical_state_into
+from gyro_sim_ros.physics.backend import cached_dispatchers, refresh_stale_caches
 
 _EXPREL_SWITCH = 1e-3      # = propagation._EXPREL_SWITCH (test_exprel_kernel checks it)
 
@@ -81,68 +93,131 @@ def exponentials_into(rate, taus, n_samples, use_grid, first, spacing, out):
 
 @numba.njit(cache=True)
 def near_resonant_into(packed, states, b, g, omega, phase0, duration, offsets, use_grid, first, spacing,
-                       n_grid, carrier, tips, new_states):
+                       n_grid, regular_limit, carrier, tips, new_states):
     """Write tips (B, K, 2), end states (B, s) and, on a grid, the carrier (B, K) of one step.
 
     Arguments as ``kernels.propagate_half_into`` (``packed`` the half operator: vectors,
     inverse_t, tip_vectors, rates); samples at ``offsets`` (K,) or on the grid first + j
-    spacing, j < ``n_grid`` (``use_grid``). Every sample costs one complex exponential per
-    mode and one for the drive (on a grid from two short tables, :func:`exponentials_into`);
-    the divisions by lambda - c and e^{i phi0} of ``bank_modal`` are products with reciprocals
-    formed once per step (a few ulps apart: rounding only).
+    spacing, j < ``n_grid`` (``use_grid``). Term by term (mode j, c = 0, +i w, -i w): a term
+    within ``regular_limit`` / tau_max of resonance (|lambda_j - c| tau_max <= regular_limit,
+    the bank's switch applied to the term) is evaluated per sample as ``bank_modal`` does,
+    E(lambda, c, tau) from :func:`convolution` (its exponentials from :func:`exponentials_into`);
+    every other term in the harmonic-coefficient form (``_harmonic_kernel.harmonic_tips_into``,
+    the regular form's own code), which is exact too and, away from resonance, as accurate:
+    the two differ by rounding only (~20 eps / (|lambda - c| tau_max) of the state scale,
+    below 1e-13 outside the regular limit 0.03). A locked drive near its mode thus costs the
+    regular form plus one per-sample term per beam, not three convolutions per mode and sample.
     """
     count, half = packed.shape[0], packed.shape[2]
-    vectors, inverse_t, tip_vectors, rates, _ = packed_views(packed, states.shape[1])
-    n_samples = n_grid if use_grid else offsets.shape[0]
+    vectors, inverse_t, tip_vectors, rates, neg_inv_rates = packed_views(packed, states.shape[1])
+    n_samples, tau_max = sample_scale(offsets, use_grid, first, spacing, n_grid, duration)
     taus = np.empty(n_samples + 1)
     for k in range(n_samples):
         taus[k] = first + spacing * k if use_grid else offsets[k]
     taus[n_samples] = duration
-    tau_max = 0.0
-    for k in range(n_samples + 1):
-        if taus[k] > tau_max:
-            tau_max = taus[k]
-    eta0 = np.empty(half, dtype=np.complex128)
-    beta = np.empty(half, dtype=np.complex128)
-    half_gamma = np.empty(half, dtype=np.complex128)
-    near = np.empty((half, 3), dtype=np.bool_)
+    tabled, grid_first, grid_spacing = uniform_layout(offsets, use_grid, first, spacing, n_samples)
+    width = half + 1
+    ext = np.empty(width, dtype=np.complex128)
+    coef = np.empty((width, 2), dtype=np.complex128)
+    end = np.empty(half, dtype=np.complex128)
+    scratch = harmonic_scratch(n_samples, width, tabled)
+    resonant = np.empty((half, 3), dtype=np.bool_)       # term (mode, c) evaluated per sample
+    near = np.empty((half, 3), dtype=np.bool_)           # ... by the exprel series
     inverse = np.empty((half, 3), dtype=np.complex128)
-    eta = np.empty(half, dtype=np.complex128)
+    weights = np.empty((half, 3, 2), dtype=np.complex128)   # tip weight x factor of a per-sample term
+    factors = np.empty((half, 3), dtype=np.complex128)
     e_rates = np.empty((half, n_samples + 1), dtype=np.complex128)
     e_spins = np.empty(n_samples + 1, dtype=np.complex128)
     for beam in range(count):
         spin = complex(0.0, omega[beam])
         rot = cmath.exp(complex(0.0, phase0[beam]))
         inv_rot = 1.0 / rot
+        turn = cmath.exp(spin * duration)
+        tf0 = 0j
+        tf1 = 0j
+        tp0 = 0j
+        tp1 = 0j
+        tn0 = 0j
+        tn1 = 0j
+        any_spin = False
         for c in range(half):
-            e0, be, ga = modal_projection(inverse_t, states, b, g, beam, c)
-            eta0[c] = e0
-            beta[c] = be
-            half_gamma[c] = ga / 2j
+            eta0, beta, gamma = modal_projection(inverse_t, states, b, g, beam, c)
             lam = rates[beam, c]
+            half_gamma = gamma / 2j
+            factors[c, 0] = beta
+            factors[c, 1] = half_gamma * rot
+            factors[c, 2] = -(half_gamma * inv_rot)
+            any_mode = False
             for j, diff in enumerate((lam, lam - spin, lam + spin)):      # lambda - c, c = 0, +i w, -i w
+                resonant[c, j] = abs(diff) * tau_max <= regular_limit
                 near[c, j] = abs(diff) * tau_max < _EXPREL_SWITCH
                 inverse[c, j] = 0j if near[c, j] else 1.0 / diff
-            exponentials_into(lam, taus, n_samples, use_grid, first, spacing, e_rates[c])
-        exponentials_into(spin, taus, n_samples, use_grid, first, spacing, e_spins)
-        for k in range(n_samples + 1):
-            tau = taus[k]
-            e_plus = e_spins[k]
-            e_minus = e_plus.conjugate()            # exp(-i w tau), exactly (cos even, sin odd)
-            for c in range(half):
-                lam = rates[beam, c]
+                if resonant[c, j]:
+                    any_mode = True
+                    any_spin = any_spin or j > 0
+            # the harmonic-coefficient part: the terms away from resonance (as the regular form)
+            gamma_half = -0.5j * gamma
+            cc = 0j if resonant[c, 0] else beta * neg_inv_rates[beam, c]
+            p = 0j if resonant[c, 1] else gamma_half * rot / (spin - lam)
+            n = 0j if resonant[c, 2] else gamma_half / rot / (spin + lam)
+            a = eta0 - cc
+            a -= p
+            a -= n
+            end[c] = cmath.exp(lam * duration) * a + cc + p * turn + n / turn
+            w0 = tip_vectors[beam, 0, c]
+            w1 = tip_vectors[beam, 1, c]
+            tf0 += w0 * cc
+            tf1 += w1 * cc
+            tp0 += w0 * p
+            tp1 += w1 * p
+            tn0 += w0 * n
+            tn1 += w1 * n
+            coef[c, 0] = w0 * a
+            coef[c, 1] = w1 * a
+            ext[c] = lam
+            for j in range(3):
+                weights[c, j, 0] = w0 * factors[c, j] if resonant[c, j] else 0j
+                weights[c, j, 1] = w1 * factors[c, j] if resonant[c, j] else 0j
+            if any_mode:
+                exponentials_into(lam, taus, n_samples, use_grid, first, spacing, e_rates[c])
+        coef[half, 0] = tp0 + tn0.conjugate()
+        coef[half, 1] = tp1 + tn1.conjugate()
+        ext[half] = spin
+        harmonic_tips_into(ext, coef, tf0.real, tf1.real, rot, offsets, n_samples, tabled, use_grid, grid_first,
+                           grid_spacing, scratch, beam, tips, carrier)
+        if any_spin:
+            exponentials_into(spin, taus, n_samples, use_grid, first, spacing, e_spins)
+        # the terms near resonance, sample by sample (bank_modal's convolutions)
+        for c in range(half):
+            if not (resonant[c, 0] or resonant[c, 1] or resonant[c, 2]):
+                continue
+            lam = rates[beam, c]
+            diffs = (lam, lam - spin, lam + spin)
+            for k in range(n_samples + 1):
+                tau = taus[k]
                 e_rate = e_rates[c, k]
-                conv0 = convolution(e_rate, 1.0 + 0j, lam, inverse[c, 0], tau, near[c, 0])
-                conv1 = convolution(e_rate, e_plus, lam - spin, inverse[c, 1], tau, near[c, 1])
-                conv2 = convolution(e_rate, e_minus, lam + spin, inverse[c, 2], tau, near[c, 2])
-                eta[c] = e_rate * eta0[c] + beta[c] * conv0 + half_gamma[c] * (rot * conv1 - conv2 * inv_rot)
-            if k == n_samples:
-                break
-            for o in range(2):
-                acc = 0j
-                for c in range(half):
-                    acc += eta[c] * tip_vectors[beam, o, c]
-                tips[beam, k, o] = 2.0 * acc.real
-            if use_grid:
-                carrier[beam, k] = rot * e_plus
-        physical_state_into(vectors, eta, beam, new_states)
+                e_plus = e_spins[k] if any_spin else 1.0 + 0j
+                bases = (1.0 + 0j, e_plus, e_plus.conjugate())   # exp(-i w tau) exactly (cos even, sin odd)
+                acc0 = 0j
+                acc1 = 0j
+                term = 0j
+                for j in range(3):
+                    if resonant[c, j]:
+                        conv = convolution(e_rate, bases[j], diffs[j], inverse[c, j], tau, near[c, j])
+                        if k == n_samples:
+                            term += factors[c, j] * conv
+                        else:
+                            acc0 += weights[c, j, 0] * conv
+                            acc1 += weights[c, j, 1] * conv
+                if k == n_samples:
+                    end[c] += term
+                else:
+                    tips[beam, k, 0] += 2.0 * acc0.real
+                    tips[beam, k, 1] += 2.0 * acc1.real
+        physical_state_into(vectors, end, beam, new_states)
+
+
+# numba's cache does not follow the code taken from other files (see backend.refresh_stale_caches)
+refresh_stale_caches(__name__.rsplit(".", 1)[-1], cached_dispatchers(globals()),
+                     [os.path.join(os.path.dirname(__file__), name)
+                      for name in ("_harmonic_kernel.py", "_modal_kernel.py", "_hypot_kernel.py")])

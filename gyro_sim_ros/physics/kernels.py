@@ -13,8 +13,8 @@ and the callers take the numpy path.
 Callers take this module for the ``"numba"`` backend only (``backend.kernel_module``): it,
 and numba, are imported on the first step, not with the package; ``cache=True`` compiles in
 the first process and later ones load the machine code from ``__pycache__`` (flushed when
-closed_form.py, _exprel_kernel.py, _modal_kernel.py or _hypot_kernel.py, compiled in, changes:
-``backend.refresh_stale_caches``).
+closed_form.py, _exprel_kernel.py, _harmonic_kernel.py, _modal_kernel.py or _hypot_kernel.py,
+compiled in, changes: ``backend.refresh_stale_caches``).
 """
 
 from __future__ import annotations
@@ -27,23 +27,18 @@ import numba
 import numpy as np
 
 from gyro_sim_ros.physics._exprel_kernel import near_resonant_into
+from gyro_sim_ros.physics._harmonic_kernel import (
+    harmonic_scratch,
+    harmonic_tips_into,
+    sample_scale,
+    uniform_layout,
+)
 from gyro_sim_ros.physics._hypot_kernel import cabs, hypot
 from gyro_sim_ros.physics._modal_kernel import modal_projection, packed_views, physical_state_into
 from gyro_sim_ros.physics.backend import cached_dispatchers, refresh_stale_caches
 from gyro_sim_ros.physics.closed_form import CONDITION_MAX, ITERATIONS_MIN, OSCILLATORY_MIN
 
 _ITERATIONS = ITERATIONS_MIN   # == ITERATIONS_MAX (checked by the caller)
-
-
-@numba.njit(cache=True)
-def _isqrt(value):
-    """math.isqrt for a non-negative int (not supported by numba)."""
-    root = int(math.sqrt(value))
-    while root * root > value:
-        root -= 1
-    while (root + 1) * (root + 1) <= value:
-        root += 1
-    return root
 
 
 @numba.njit(cache=True)
@@ -199,9 +194,6 @@ def closed_form_into(coeffs, scales, blocks, tip_output, conservative, use_conse
     return True, min_rate
 
 
-_UNIFORM_MIN = 8          # offsets from which a (to rounding) uniform set uses the two-table exps
-
-
 @numba.njit(cache=True)
 def propagate_half(packed, min_rate, states, b, g, omega, phase0, duration, offsets, use_grid, first,
                    spacing, n_grid, regular_limit, carrier):
@@ -231,21 +223,7 @@ def propagate_half_into(packed, min_rate, states, b, g, omega, phase0, duration,
     """
     count, half = packed.shape[0], packed.shape[2]
     vectors, inverse_t, tip_vectors, rates, neg_inv_rates = packed_views(packed, states.shape[1])
-    n_samples = n_grid if use_grid else offsets.shape[0]
-    if use_grid:
-        scale = duration
-        if n_grid:
-            last = first + spacing * (n_grid - 1)
-            if last > scale:
-                scale = last
-        elif scale < 0.0:
-            scale = 0.0
-    else:
-        top = 0.0
-        for k in range(n_samples):
-            if offsets[k] > top:
-                top = offsets[k]
-        scale = duration if duration >= top else top
+    n_samples, scale = sample_scale(offsets, use_grid, first, spacing, n_grid, duration)
     low = min_rate
     for beam in range(count):
         spin = complex(0.0, omega[beam])
@@ -255,33 +233,14 @@ def propagate_half_into(packed, min_rate, states, b, g, omega, phase0, duration,
                 low = d
     if low * scale <= regular_limit:
         near_resonant_into(packed, states, b, g, omega, phase0, duration, offsets, use_grid, first, spacing,
-                           n_grid, carrier, tips, new_states)
+                           n_grid, regular_limit, carrier, tips, new_states)
         return False
-    tabled = use_grid
-    if not use_grid and n_samples >= _UNIFORM_MIN:
-        first = offsets[0]
-        spacing = (offsets[n_samples - 1] - first) / (n_samples - 1)
-        tolerance = 2.0 * 2.220446049250313e-16 * top
-        tabled = spacing > 0.0
-        for k in range(n_samples):
-            if not abs(offsets[k] - (first + spacing * k)) <= tolerance:
-                tabled = False
-                break
+    tabled, first, spacing = uniform_layout(offsets, use_grid, first, spacing, n_samples)
     width = half + 1
     ext = np.empty(width, dtype=np.complex128)
     coef = np.empty((width, 2), dtype=np.complex128)
     end = np.empty(half, dtype=np.complex128)
-    inner = 1
-    outer = 0
-    if tabled:
-        if n_samples > 1:
-            inner = _isqrt(n_samples - 1) + 1
-        outer = -(-n_samples // inner)
-    near = np.empty((inner, width), dtype=np.complex128)
-    near0 = np.empty((inner, width), dtype=np.complex128)
-    near1 = np.empty((inner, width), dtype=np.complex128)
-    far = np.empty((outer, width), dtype=np.complex128)
-    stride = spacing * inner
+    scratch = harmonic_scratch(n_samples, width, tabled)
     for beam in range(count):
         spin = complex(0.0, omega[beam])
         rot = cmath.exp(complex(0.0, phase0[beam]))
@@ -317,53 +276,8 @@ def propagate_half_into(packed, min_rate, states, b, g, omega, phase0, duration,
         coef[half, 0] = tp0 + tn0.conjugate()
         coef[half, 1] = tp1 + tn1.conjugate()
         ext[half] = spin
-        forced0 = tf0.real
-        forced1 = tf1.real
-        if tabled:
-            # exp(r (first + j spacing)) = near[j mod inner] far[j // inner] (as _grid_exp),
-            # both tables by short product recurrences (<= ~sqrt(K) factors: rounding of
-            # order sqrt(K) eps, below the eps |r tau| of the exponentials themselves);
-            # near carries the tip coefficients already
-            for c in range(width):
-                r = ext[c]
-                value = cmath.exp(r * first)
-                ratio = cmath.exp(r * spacing)
-                w0 = coef[c, 0]
-                w1 = coef[c, 1]
-                for j in range(inner):
-                    near[j, c] = value
-                    near0[j, c] = value * w0
-                    near1[j, c] = value * w1
-                    value = value * ratio
-                value = 1.0 + 0j
-                ratio = cmath.exp(r * stride)
-                for j in range(outer):
-                    far[j, c] = value
-                    value = value * ratio
-            for jo in range(outer):          # sample k = jo * inner + ji
-                for ji in range(min(inner, n_samples - jo * inner)):
-                    k = jo * inner + ji
-                    s0 = 0.0
-                    s1 = 0.0
-                    for c in range(width):
-                        f = far[jo, c]
-                        s0 += (f * near0[ji, c]).real
-                        s1 += (f * near1[ji, c]).real
-                    if use_grid:
-                        carrier[beam, k] = rot * (far[jo, half] * near[ji, half])
-                    tips[beam, k, 0] = 2.0 * (s0 + forced0)
-                    tips[beam, k, 1] = 2.0 * (s1 + forced1)
-        else:
-            for k in range(n_samples):
-                t = offsets[k]
-                s0 = 0.0
-                s1 = 0.0
-                for c in range(width):
-                    e = cmath.exp(ext[c] * t)
-                    s0 += (e * coef[c, 0]).real
-                    s1 += (e * coef[c, 1]).real
-                tips[beam, k, 0] = 2.0 * (s0 + forced0)
-                tips[beam, k, 1] = 2.0 * (s1 + forced1)
+        harmonic_tips_into(ext, coef, tf0.real, tf1.real, rot, offsets, n_samples, tabled, use_grid, first, spacing,
+                           scratch, beam, tips, carrier)
         physical_state_into(vectors, end, beam, new_states)
     return True
 
@@ -491,4 +405,5 @@ def bank_advance(matrix, n_coeffs, scales, blocks, tip_output, undamped, w, dw, 
 # numba's cache does not follow the constants and code taken from other files (see refresh_stale_caches)
 refresh_stale_caches(__name__.rsplit(".", 1)[-1], cached_dispatchers(globals()),
                      [os.path.join(os.path.dirname(__file__), name)
-                      for name in ("closed_form.py", "_exprel_kernel.py", "_modal_kernel.py", "_hypot_kernel.py")])
+                      for name in ("closed_form.py", "_exprel_kernel.py", "_harmonic_kernel.py", "_modal_kernel.py",
+                                   "_hypot_kernel.py")])

@@ -32,8 +32,9 @@ The chain's ``backend="numba"`` selects these kernels; this module, and numba, a
 on the first sub-step, not with the package; ``cache=True`` compiles in the first process and
 later ones load the machine code from ``__pycache__``. Numba's cache does not follow calls into
 other files: it is flushed at import when one of the files compiled in (sensor/_normal_kernel.py,
-physics/kernels.py, physics/closed_form.py, physics/_exprel_kernel.py, physics/_modal_kernel.py,
-physics/_hypot_kernel.py, sensor/_kernel_layout.py) changed (``backend.refresh_stale_caches``).
+physics/kernels.py, physics/closed_form.py, physics/_exprel_kernel.py, physics/_harmonic_kernel.py,
+physics/_modal_kernel.py, physics/_hypot_kernel.py, sensor/_kernel_layout.py) changed
+(``backend.refresh_stale_caches``).
 """
 
 from __future__ import annotations
@@ -853,6 +854,7 @@ SUBSTEP_DEPENDENCIES = [os.path.join(_HERE, "_normal_kernel.py"),
                         os.path.join(_HERE, "..", "physics", "kernels.py"),
                         os.path.join(_HERE, "..", "physics", "closed_form.py"),
                         os.path.join(_HERE, "..", "physics", "_exprel_kernel.py"),
+                        os.path.join(_HERE, "..", "physics", "_harmonic_kernel.py"),
                         os.path.join(_HERE, "..", "physics", "_modal_kernel.py"),
                         os.path.join(_HERE, "..", "physics", "_hypot_kernel.py"),
                         os.path.join(_HERE, "_kernel_layout.py")]
