@@ -91,6 +91,26 @@ def exponentials_into(rate, taus, n_samples, use_grid, first, spacing, out):
     out[n_samples] = cmath.exp(rate * taus[n_samples])
 
 
+@numba.njit(cache=True, inline="always")
+def _tabled_exponentials(scratch, resonant, any_spin, n_samples, e_rates, e_spins):
+    """e^{lambda_c tau_k} (modes with a per-sample term) and e^{i w tau_k} from the harmonic tables.
+
+    ``scratch`` as ``_harmonic_kernel.harmonic_tips_into`` left it: e^{r (first + k spacing)} =
+    far[k // inner, term] near[k % inner, term], the drive spin the last term (the same
+    exponentials as :func:`exponentials_into` to a few ulps of |r tau|, without making them again).
+    """
+    near, _, _, far = scratch
+    inner = near.shape[0]
+    spin_at = near.shape[1] - 1
+    for c in range(resonant.shape[0]):
+        if resonant[c, 0] or resonant[c, 1] or resonant[c, 2]:
+            for k in range(n_samples):
+                e_rates[c, k] = far[k // inner, c] * near[k % inner, c]
+    if any_spin:
+        for k in range(n_samples):
+            e_spins[k] = far[k // inner, spin_at] * near[k % inner, spin_at]
+
+
 @numba.njit(cache=True)
 def near_resonant_into(packed, states, b, g, omega, phase0, duration, offsets, use_grid, first, spacing,
                        n_grid, regular_limit, carrier, tips, new_states):
@@ -178,14 +198,19 @@ def near_resonant_into(packed, states, b, g, omega, phase0, duration, offsets, u
             for j in range(3):
                 weights[c, j, 0] = w0 * factors[c, j] if resonant[c, j] else 0j
                 weights[c, j, 1] = w1 * factors[c, j] if resonant[c, j] else 0j
-            if any_mode:
+            if any_mode and not tabled:
                 exponentials_into(lam, taus, n_samples, use_grid, first, spacing, e_rates[c])
         coef[half, 0] = tp0 + tn0.conjugate()
         coef[half, 1] = tp1 + tn1.conjugate()
         ext[half] = spin
         harmonic_tips_into(ext, coef, tf0.real, tf1.real, rot, offsets, n_samples, tabled, use_grid, grid_first,
                            grid_spacing, scratch, beam, tips, carrier)
-        if any_spin:
+        if tabled:             # the exponentials of the per-sample terms: from the tables just made
+            _tabled_exponentials(scratch, resonant, any_spin, n_samples, e_rates, e_spins)
+            for c in range(half):
+                e_rates[c, n_samples] = cmath.exp(rates[beam, c] * duration)
+            e_spins[n_samples] = turn
+        elif any_spin:
             exponentials_into(spin, taus, n_samples, use_grid, first, spacing, e_spins)
         # the terms near resonance, sample by sample (bank_modal's convolutions)
         for c in range(half):
