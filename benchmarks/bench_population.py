@@ -96,7 +96,7 @@ def _cluster(source, tolerances, nominal, calibration, n, duration, single, tail
     rates = {}
     for workers in (1, 2):
         with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                          silence_logs=40) as cluster:
+                          scheduler_kwargs={"dashboard_address": "127.0.0.1:0"}, silence_logs=40) as cluster:
             address = cluster.scheduler_address
             # kernels loaded and the bag's input recorded on every worker before the clock
             replay_population(source, tolerances, nominal, 2 * workers, 1, root / f"warm{workers}",

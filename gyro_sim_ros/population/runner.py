@@ -83,8 +83,10 @@ def dask_client(workers: int, scheduler: str | None) -> Iterator[object]:
         with client:
             yield client
         return
-    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                      dashboard_address=None, silence_logs=40) as cluster, Client(cluster) as client:
+    # no dashboard; the scheduler's HTTP routes on a free port, not on 8787 (taken by another cluster: a warning)
+    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                      scheduler_kwargs={"dashboard_address": "127.0.0.1:0"}, silence_logs=40) as cluster, \
+            Client(cluster) as client:
         yield client
 
 
