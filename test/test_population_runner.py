@@ -98,3 +98,25 @@ def test_a_killed_workers_chunk_is_retried_not_lost(tmp_path):
     assert (tmp_path / "attempt_4").exists()        # the kill happened
     assert rows == sample_rows(load_tolerances("surface_micromachined"), NOMINAL, 5, range(12))
     assert chunk_path(tmp_path / "out", "devices", range(4, 8)).exists()
+
+
+@pytest.mark.slow
+def test_a_local_cluster_leaves_the_dashboard_port_alone():
+    """Two clusters at once (tests, a user's own): the second one does not warn over port 8787."""
+    import socket
+    import warnings
+
+    from gyro_sim_ros.population.runner import dask_client
+    holder = socket.socket()
+    try:
+        holder.bind(("127.0.0.1", 8787))
+    except OSError:
+        pass                       # already held by something else: the same situation
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            with dask_client(1, None) as client:
+                assert client.submit(sum, [41, 1]).result() == 42
+    finally:
+        holder.close()
+    assert not [w for w in caught if "8787" in str(w.message)]
