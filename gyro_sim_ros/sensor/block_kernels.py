@@ -55,7 +55,7 @@ from gyro_sim_ros.sensor._kernel_layout import (
     TB_TIME,
     TI_INCR,
 )
-from gyro_sim_ros.sensor.kernels import TRIAD_SUBSTEP_SOURCES, triad_substep
+from gyro_sim_ros.sensor.kernels import TRIAD_SUBSTEP_SOURCES, triad_substep_views, triad_views
 
 
 @numba.njit(cache=True)
@@ -118,6 +118,7 @@ def triad_block(arena_f, arena_c, arena_i, flags, spring, inputs, draws, raw, tr
     beams = inputs.shape[1]
     n_inputs = stamps.shape[0]
     max_instants = ints[K_MAX_INSTANTS]
+    views = triad_views(arena_f, arena_c, arena_i, triad_f, triad_i)     # once for the block
     i = ints[K_INPUT]
     while i < n_inputs:
         stamp = stamps[i]
@@ -135,10 +136,10 @@ def triad_block(arena_f, arena_c, arena_i, flags, spring, inputs, draws, raw, tr
             edge = substep_edge(times[TB_START], stamp, j, n_sub)
             start = times[TB_TIME]
             raw_at = ints[K_RAW_AT]
-            result = triad_substep(arena_f, arena_c, arena_i, flags, spring, inputs, edge, start, chain_ints[0],
-                                   chain_ints[1], False, draws, no_tips, no_carrier, raw, raw_at, velocity[i],
-                                   acceleration[i], angular_velocity[i], angular_acceleration[i], gravity[i],
-                                   triad_f, triad_i, large_prev, bias_draws, fout, bout, extra, row)
+            result = triad_substep_views(views, flags, spring, inputs, edge, start, chain_ints[0], chain_ints[1],
+                                         False, draws, no_tips, no_carrier, raw, raw_at, velocity[i],
+                                         acceleration[i], angular_velocity[i], angular_acceleration[i], gravity[i],
+                                         large_prev, bias_draws, fout, bout, extra, row)
             if result & (S_NOT_DONE | S_WARN):
                 ints[K_INPUT] = i
                 ints[K_SUB] = j
@@ -188,6 +189,7 @@ def fleet_block(devices, no_tips, no_carrier, stamps, velocity, acceleration, an
     n_devices = len(devices)
     n_inputs = stamps.shape[0]
     max_instants = ints[K_MAX_INSTANTS]
+    views = [triad_views(a[0], a[1], a[2], a[8], a[9]) for a in devices]       # once for the block
     i = ints[K_INPUT]
     while i < n_inputs:
         stamp = stamps[i]
@@ -204,10 +206,10 @@ def fleet_block(devices, no_tips, no_carrier, stamps, velocity, acceleration, an
             python = False
             for d in range(n_devices):
                 a = devices[d]
-                result = triad_substep(a[0], a[1], a[2], a[3], a[4], a[5], edge, start, chain_ints[d, 0],
-                                       chain_ints[d, 1], False, a[6], no_tips, no_carrier, a[7], 0, velocity[i],
-                                       acceleration[i], angular_velocity[i], angular_acceleration[i], gravity[i],
-                                       a[8], a[9], a[10], a[11], fout[d], bout[d], extra[d], row)
+                result = triad_substep_views(views[d], a[3], a[4], a[5], edge, start, chain_ints[d, 0],
+                                             chain_ints[d, 1], False, a[6], no_tips, no_carrier, a[7], 0, velocity[i],
+                                             acceleration[i], angular_velocity[i], angular_acceleration[i],
+                                             gravity[i], a[10], a[11], fout[d], bout[d], extra[d], row)
                 results[d] = result
                 if result & (S_NOT_DONE | S_WARN):
                     python = True

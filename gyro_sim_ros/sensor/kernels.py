@@ -792,24 +792,16 @@ def _readings(tparams, n_odr, stamps, rows_f, rows_c, rows_b, true_rate, bias, b
 
 
 @numba.njit(cache=True)
-def triad_substep(arena_f, arena_c, arena_i, flags, spring, inputs, end_s, start_s, raw_index, odr_index,
-                  engine_done, draws, tips, carrier, raw, raw_at, velocity, acceleration, angular_velocity,
-                  angular_acceleration, gravity, triad_f, triad_i, large_prev, bias_draws, fout, bout, extra, row0):
-    """Do one sub-step of ``GyroTriad.update``.
+def triad_views(arena_f, arena_c, arena_i, triad_f, triad_i):
+    """Return the arrays of a triad's arenas that :func:`triad_substep_views` takes: (chain, triad) views.
 
-    The arguments of :func:`chain_substep` up to ``raw_at``, then the held motion's vectors,
-    the triad's arenas (TI_* layout), the bias draws (scratch, (R, 2, 3); drawn here when the
-    arena holds the bias Generator's pointers, else made by the caller) and the reading blocks
-    (rows ``row0`` to ``row0 + R - 1`` written).
-
-    :func:`beam_inputs` of the motion into ``inputs`` (3, B, 3) (kept there: with
-    ``engine_done`` they are read, not recomputed), the chain's sub-step, and the readings of
-    its ODR instants (:func:`_readings`). Returns as :func:`_chain_substep`, the bits being
-    S_ENGINE or S_CAPACITY (nothing changed) or the S_* bits of the readings.
+    chain: :func:`_chain_arrays`; triad: (rotations_t (B, 3, 3), lever (n, 3), tparams
+    (N_TRIAD_PARAMS,), bias (3, B), incr (N_COUNTS,), bias_bitgen (N_BITGEN,)) of ``triad_f`` and
+    ``triad_i`` (TI_* layout). Views, not copies: a block kernel makes them once for all its
+    sub-steps (the reshapes cost ~0.5 us, a few % of a sub-step).
     """
-    (params, matrix, scales, blocks, tip_output, sos_sense, sos_drive, packed, key, info, states, drive, run,
-     z_state, zi_sense, zi_drive, bitgen) = _chain_arrays(arena_f, arena_c, arena_i)
-    count = drive.shape[1]
+    chain = _chain_arrays(arena_f, arena_c, arena_i)
+    count = chain[11].shape[1]
     n_lever = triad_i[TI_LEVER]
     rotations_t = triad_f[:9 * count].reshape((count, 3, 3))
     at = 9 * count
@@ -818,8 +810,43 @@ def triad_substep(arena_f, arena_c, arena_i, flags, spring, inputs, end_s, start
     tparams = triad_f[at:at + N_TRIAD_PARAMS]
     at += N_TRIAD_PARAMS
     bias = triad_f[at:at + 3 * count].reshape((3, count))
-    incr = triad_i[TI_INCR:TI_INCR + N_COUNTS]
-    bias_bitgen = triad_i[TI_BITGEN:TI_BITGEN + N_BITGEN]
+    return chain, (rotations_t, lever, tparams, bias, triad_i[TI_INCR:TI_INCR + N_COUNTS],
+                   triad_i[TI_BITGEN:TI_BITGEN + N_BITGEN])
+
+
+@numba.njit(cache=True)
+def triad_substep(arena_f, arena_c, arena_i, flags, spring, inputs, end_s, start_s, raw_index, odr_index,
+                  engine_done, draws, tips, carrier, raw, raw_at, velocity, acceleration, angular_velocity,
+                  angular_acceleration, gravity, triad_f, triad_i, large_prev, bias_draws, fout, bout, extra, row0):
+    """Do one sub-step of ``GyroTriad.update``.
+
+    The arguments of :func:`chain_substep` up to ``raw_at``, then the held motion's vectors,
+    the triad's arenas (TI_* layout), the bias draws (scratch, (R, 2, 3); drawn here when the
+    arena holds the bias Generator's pointers, else made by the caller) and the reading blocks
+    (rows ``row0`` to ``row0 + R - 1`` written): :func:`triad_substep_views` of the arenas'
+    :func:`triad_views`.
+    """
+    return triad_substep_views(triad_views(arena_f, arena_c, arena_i, triad_f, triad_i), flags, spring, inputs,
+                               end_s, start_s, raw_index, odr_index, engine_done, draws, tips, carrier, raw, raw_at,
+                               velocity, acceleration, angular_velocity, angular_acceleration, gravity, large_prev,
+                               bias_draws, fout, bout, extra, row0)
+
+
+@numba.njit(cache=True)
+def triad_substep_views(views, flags, spring, inputs, end_s, start_s, raw_index, odr_index, engine_done, draws,
+                        tips, carrier, raw, raw_at, velocity, acceleration, angular_velocity, angular_acceleration,
+                        gravity, large_prev, bias_draws, fout, bout, extra, row0):
+    """:func:`triad_substep` with the arenas' arrays as :func:`triad_views` made them.
+
+    :func:`beam_inputs` of the motion into ``inputs`` (3, B, 3) (kept there: with
+    ``engine_done`` they are read, not recomputed), the chain's sub-step, and the readings of
+    its ODR instants (:func:`_readings`). Returns as :func:`_chain_substep`, the bits being
+    S_ENGINE or S_CAPACITY (nothing changed) or the S_* bits of the readings.
+    """
+    (params, matrix, scales, blocks, tip_output, sos_sense, sos_drive, packed, key, info, states, drive, run,
+     z_state, zi_sense, zi_drive, bitgen) = views[0]
+    rotations_t, lever, tparams, bias, incr, bias_bitgen = views[1]
+    count = drive.shape[1]
     if not engine_done:
         beam_inputs(velocity, acceleration, angular_velocity, angular_acceleration, gravity, rotations_t,
                     lever, inputs)
