@@ -91,6 +91,45 @@ def exponentials_into(rate, taus, n_samples, use_grid, first, spacing, out):
     out[n_samples] = cmath.exp(rate * taus[n_samples])
 
 
+@numba.njit(cache=True)
+def _term(e_rate, e_spins, j, taus, diff, inverse, near, k):
+    """E(lambda, c_j, tau_k) of one term (c_0 = 0, c_1 = +i w, c_2 = -i w): :func:`convolution`."""
+    if j == 0:
+        e_c = 1.0 + 0j
+    elif j == 1:
+        e_c = e_spins[k]
+    else:
+        e_c = e_spins[k].conjugate()            # exp(-i w tau), exactly (cos even, sin odd)
+    return convolution(e_rate[k], e_c, diff, inverse, taus[k], near)
+
+
+@numba.njit(cache=True)
+def _add_term(e_rate, e_spins, j, taus, diff, inverse, near, weight, n_samples, beam, tips):
+    """Add 2 Re(weight_o E(lambda, c_j, tau_k)) of one term near resonance to ``tips[beam, k, o]``, k < K.
+
+    The divided difference (the usual case: |lambda - c| tau_max >= 1e-3) in a loop of its own,
+    without the series' branch (whose exponentials the compiler would otherwise evaluate
+    speculatively for every sample).
+    """
+    w0 = weight[0]
+    w1 = weight[1]
+    if near:
+        for k in range(n_samples):
+            conv = _term(e_rate, e_spins, j, taus, diff, inverse, near, k)
+            tips[beam, k, 0] += 2.0 * (w0 * conv).real
+            tips[beam, k, 1] += 2.0 * (w1 * conv).real
+        return
+    for k in range(n_samples):
+        if j == 0:
+            conv = (e_rate[k] - 1.0) * inverse
+        elif j == 1:
+            conv = (e_rate[k] - e_spins[k]) * inverse
+        else:
+            conv = (e_rate[k] - e_spins[k].conjugate()) * inverse
+        tips[beam, k, 0] += 2.0 * (w0 * conv).real
+        tips[beam, k, 1] += 2.0 * (w1 * conv).real
+
+
 @numba.njit(cache=True, inline="always")
 def _tabled_exponentials(scratch, resonant, any_spin, n_samples, e_rates, e_spins):
     """e^{lambda_c tau_k} (modes with a per-sample term) and e^{i w tau_k} from the harmonic tables.
@@ -140,6 +179,7 @@ def near_resonant_into(packed, states, b, g, omega, phase0, duration, offsets, u
     ext = np.empty(width, dtype=np.complex128)
     coef = np.empty((width, 2), dtype=np.complex128)
     end = np.empty(half, dtype=np.complex128)
+    e_ends = np.empty(half, dtype=np.complex128)
     scratch = harmonic_scratch(n_samples, width, tabled)
     resonant = np.empty((half, 3), dtype=np.bool_)       # term (mode, c) evaluated per sample
     near = np.empty((half, 3), dtype=np.bool_)           # ... by the exprel series
@@ -169,9 +209,10 @@ def near_resonant_into(packed, states, b, g, omega, phase0, duration, offsets, u
             factors[c, 2] = -(half_gamma * inv_rot)
             any_mode = False
             for j, diff in enumerate((lam, lam - spin, lam + spin)):      # lambda - c, c = 0, +i w, -i w
-                resonant[c, j] = abs(diff) * tau_max <= regular_limit
-                near[c, j] = abs(diff) * tau_max < _EXPREL_SWITCH
-                inverse[c, j] = 0j if near[c, j] else 1.0 / diff
+                distance = abs(diff) * tau_max
+                resonant[c, j] = distance <= regular_limit
+                near[c, j] = distance < _EXPREL_SWITCH
+                inverse[c, j] = 1.0 / diff if resonant[c, j] and not near[c, j] else 0j
                 if resonant[c, j]:
                     any_mode = True
                     any_spin = any_spin or j > 0
@@ -183,7 +224,8 @@ def near_resonant_into(packed, states, b, g, omega, phase0, duration, offsets, u
             a = eta0 - cc
             a -= p
             a -= n
-            end[c] = cmath.exp(lam * duration) * a + cc + p * turn + n / turn
+            e_ends[c] = cmath.exp(lam * duration)
+            end[c] = e_ends[c] * a + cc + p * turn + n / turn
             w0 = tip_vectors[beam, 0, c]
             w1 = tip_vectors[beam, 1, c]
             tf0 += w0 * cc
@@ -208,37 +250,21 @@ def near_resonant_into(packed, states, b, g, omega, phase0, duration, offsets, u
         if tabled:             # the exponentials of the per-sample terms: from the tables just made
             _tabled_exponentials(scratch, resonant, any_spin, n_samples, e_rates, e_spins)
             for c in range(half):
-                e_rates[c, n_samples] = cmath.exp(rates[beam, c] * duration)
+                e_rates[c, n_samples] = e_ends[c]
             e_spins[n_samples] = turn
         elif any_spin:
             exponentials_into(spin, taus, n_samples, use_grid, first, spacing, e_spins)
-        # the terms near resonance, sample by sample (bank_modal's convolutions)
+        # the terms near resonance, sample by sample (bank_modal's convolutions), one term at a time
         for c in range(half):
-            if not (resonant[c, 0] or resonant[c, 1] or resonant[c, 2]):
-                continue
             lam = rates[beam, c]
-            diffs = (lam, lam - spin, lam + spin)
-            for k in range(n_samples + 1):
-                tau = taus[k]
-                e_rate = e_rates[c, k]
-                e_plus = e_spins[k] if any_spin else 1.0 + 0j
-                bases = (1.0 + 0j, e_plus, e_plus.conjugate())   # exp(-i w tau) exactly (cos even, sin odd)
-                acc0 = 0j
-                acc1 = 0j
-                term = 0j
-                for j in range(3):
-                    if resonant[c, j]:
-                        conv = convolution(e_rate, bases[j], diffs[j], inverse[c, j], tau, near[c, j])
-                        if k == n_samples:
-                            term += factors[c, j] * conv
-                        else:
-                            acc0 += weights[c, j, 0] * conv
-                            acc1 += weights[c, j, 1] * conv
-                if k == n_samples:
-                    end[c] += term
-                else:
-                    tips[beam, k, 0] += 2.0 * acc0.real
-                    tips[beam, k, 1] += 2.0 * acc1.real
+            for j in range(3):
+                if not resonant[c, j]:
+                    continue
+                diff = lam if j == 0 else (lam - spin if j == 1 else lam + spin)
+                _add_term(e_rates[c], e_spins, j, taus, diff, inverse[c, j], near[c, j], weights[c, j],
+                          n_samples, beam, tips)
+                end[c] += factors[c, j] * _term(e_rates[c], e_spins, j, taus, diff, inverse[c, j], near[c, j],
+                                                n_samples)
         physical_state_into(vectors, end, beam, new_states)
 
 
