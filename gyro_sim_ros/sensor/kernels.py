@@ -245,6 +245,189 @@ def _window_top(top, peak, length):
     return top
 
 
+@numba.njit(cache=True, inline="always")
+def _odr_ends(params, first_index, odr_index, n_odr, k, times, stamps):
+    """Write the raw sample times and ODR stamps; return ends (n_odr + 1,): each row's last sample.
+
+    Row r < n_odr: the instant t_o, the filtered value at the last raw sample <= t_o
+    (searchsorted(t_o + 1e-12, side="right") - 1; -1: none); row n_odr: K - 1, the sub-step's end.
+    """
+    origin = params[P_ORIGIN]
+    spacing = params[P_SPACING]
+    for n in range(k):
+        times[n] = origin + float(first_index + n) * spacing
+    odr_period = params[P_ODR_PERIOD]
+    ends = np.empty(n_odr + 1, dtype=np.int64)
+    for r in range(n_odr):
+        t_o = origin + float(odr_index + r) * odr_period
+        stamps[r] = t_o
+        bound = t_o + 1e-12
+        lo = 0
+        hi = k
+        while lo < hi:
+            mid = (lo + hi) // 2
+            if bound < times[mid]:
+                hi = mid
+            else:
+                lo = mid + 1
+        ends[r] = lo - 1
+    ends[n_odr] = k - 1
+    return ends
+
+
+@numba.njit(cache=True)
+def _adc(params, tips, draws, noise_at, measured, clipped):
+    """Pick-off noise, ADC clip and quantisation of every raw sample: ``measured`` (B, K, 2), ``clipped`` (B, K).
+
+    The clip as selects (the same values: the rail where |m| > full scale, NaN passes) and the
+    ADC code's rare near-tie division as a select too: the loop vectorises.
+    """
+    count = tips.shape[0]
+    k = tips.shape[1]
+    sigma = params[P_SIGMA]
+    fs2 = params[P_FS2]
+    fs3 = params[P_FS3]
+    lsb2 = params[P_LSB2]
+    lsb3 = params[P_LSB3]
+    quantise = params[P_QUANTISE] != 0.0
+    inv_lsb2 = 1.0 / lsb2 if quantise else 0.0
+    inv_lsb3 = 1.0 / lsb3 if quantise else 0.0
+    with_noise = noise_at >= 0
+    for b in range(count):
+        for n in range(k):
+            m2 = tips[b, n, 0]
+            m3 = tips[b, n, 1]
+            if with_noise:
+                at = noise_at + 2 * (b * k + n)
+                m2 = draws[at] * sigma + m2
+                m3 = draws[at + 1] * sigma + m3
+            over2 = abs(m2) > fs2
+            over3 = abs(m3) > fs3
+            clipped[b, n] = over2 | over3
+            rail2 = fs2 if m2 > 0.0 else -fs2
+            rail3 = fs3 if m3 > 0.0 else -fs3
+            m2 = rail2 if over2 else m2
+            m3 = rail3 if over3 else m3
+            if quantise:
+                m2 = _adc_code(m2, lsb2, inv_lsb2) * lsb2
+                m3 = _adc_code(m3, lsb3, inv_lsb3) * lsb3
+            measured[b, n, 0] = m2
+            measured[b, n, 1] = m3
+
+
+@numba.njit(cache=True)
+def _lowpass_inputs(measured, carrier, lanes):
+    """Write the I/Q demodulation products into ``lanes`` (K, W), beam b's six in columns 6b..6b+5.
+
+    m2 2 sin, m2 2 cos, m3 2 sin, m3 2 cos (the four sense low-pass inputs), then m3 2 sin, m3 2 cos
+    again (the two drive ones); columns 6B..W-1 (padding) are zeros.
+    """
+    count = measured.shape[0]
+    for n in range(measured.shape[1]):
+        for b in range(count):
+            c = carrier[b, n]
+            s2 = 2.0 * c.imag
+            c2 = 2.0 * c.real
+            m2 = measured[b, n, 0]
+            m3 = measured[b, n, 1]
+            j = 6 * b
+            lanes[n, j] = m2 * s2
+            lanes[n, j + 1] = m2 * c2
+            lanes[n, j + 2] = m3 * s2
+            lanes[n, j + 3] = m3 * c2
+            lanes[n, j + 4] = m3 * s2
+            lanes[n, j + 5] = m3 * c2
+        for j in range(6 * count, lanes.shape[1]):
+            lanes[n, j] = 0.0
+
+
+@numba.njit(cache=True)
+def _lowpass_single(sos_sense, zi_sense, sos_drive, zi_drive, lanes):
+    """Run the one-section low-passes of all beams over ``lanes`` (K, W) (see :func:`_lowpass_inputs`), in place.
+
+    ``_sos_step``'s recursion, the same operations, one lane per filter: the 6 B chains advance
+    together sample by sample, in a loop over the lanes that vectorises (one chain alone is
+    latency-bound). The filter states (``zi_sense``, ``zi_drive``) are updated in place.
+    """
+    count = zi_drive.shape[0] // 2
+    width = lanes.shape[1]
+    coef = np.zeros((5, width))               # b0, b1, b2, a1, a2 of each lane (padding: 0)
+    state = np.zeros((2, width))
+    for b in range(count):
+        for c in range(6):
+            sos = sos_sense if c < 4 else sos_drive
+            zi = zi_sense if c < 4 else zi_drive
+            row = (c if c < 4 else c - 4) * count + b
+            j = 6 * b + c
+            coef[0, j] = sos[0, 0]
+            coef[1, j] = sos[0, 1]
+            coef[2, j] = sos[0, 2]
+            coef[3, j] = sos[0, 4]
+            coef[4, j] = sos[0, 5]
+            state[0, j] = zi[row, 0, 0]
+            state[1, j] = zi[row, 0, 1]
+    b0 = coef[0]
+    b1 = coef[1]
+    b2 = coef[2]
+    a1 = coef[3]
+    a2 = coef[4]
+    p = state[0]
+    q = state[1]
+    for n in range(lanes.shape[0]):
+        x = lanes[n]
+        for j in range(width):
+            v = x[j]
+            y = b0[j] * v + p[j]
+            p[j] = b1[j] * v - a1[j] * y + q[j]
+            q[j] = b2[j] * v - a2[j] * y
+            x[j] = y
+    for b in range(count):
+        for c in range(6):
+            zi = zi_sense if c < 4 else zi_drive
+            row = (c if c < 4 else c - 4) * count + b
+            zi[row, 0, 0] = p[6 * b + c]
+            zi[row, 0, 1] = q[6 * b + c]
+
+
+@numba.njit(cache=True)
+def _lowpass_sections(sos_sense, zi_sense, sos_drive, zi_drive, lanes):
+    """:func:`_lowpass_single` for any number of sections (``_sos_step``, the states in place)."""
+    count = zi_drive.shape[0] // 2
+    for n in range(lanes.shape[0]):
+        for b in range(count):
+            for c in range(6):
+                if c < 4:
+                    lanes[n, 6 * b + c] = _sos_step(sos_sense, zi_sense, c * count + b, lanes[n, 6 * b + c])
+                else:
+                    lanes[n, 6 * b + c] = _sos_step(sos_drive, zi_drive, (c - 4) * count + b, lanes[n, 6 * b + c])
+
+
+@numba.njit(cache=True, inline="always")
+def _window_peak(tips, b, start, stop):
+    """Return the max over samples start..stop-1 of max(|u2|, |u3|) (-1: none; NaN: some NaN).
+
+    The running max of the samples in order, NaN sticky (the last NaN met is kept): the max
+    alone, in a vectorisable loop; the ordered NaN-keeping loop only when a NaN was seen.
+    """
+    peak = -1.0
+    seen_nan = False
+    for n in range(start, stop):
+        a2 = abs(tips[b, n, 0])
+        a3 = abs(tips[b, n, 1])
+        a = a2 if a2 >= a3 else a3
+        seen_nan |= (a2 != a2) | (a3 != a3)
+        peak = a if a > peak else peak
+    if seen_nan:
+        peak = -1.0
+        for n in range(start, stop):
+            a2 = abs(tips[b, n, 0])
+            a3 = abs(tips[b, n, 1])
+            a = a2 if a2 >= a3 or a2 != a2 else a3      # max, NaN-propagating
+            if a > peak or a != a:
+                peak = a
+    return peak
+
+
 @numba.njit(cache=True)
 def _sample_work(params, first_index, odr_index, n_odr, tips, draws, noise_at, carrier, sos_sense,
                  zi_sense, sos_drive, zi_drive, z_state, drive, flags, times, measured, stamps, rows_f,
@@ -258,183 +441,42 @@ def _sample_work(params, first_index, odr_index, n_odr, tips, draws, noise_at, c
     ``drive[D_PENDING_DEFL]`` and ``flags[F_PENDING_CLIP]``: all updated in place.
     Writes ``times`` (K,), ``measured`` (B, K, 2) and, per ODR instant r < ``n_odr``,
     ``stamps[r]``, ``rows_c[r]`` = z_rel, ``rows_f[r]`` (RF_* rows), ``rows_b[r]`` (RB_*).
+
+    In passes, each over all beams and samples: the per-sample work with no recurrence
+    (:func:`_adc`, :func:`_lowpass_inputs`), the low-pass recursions (:func:`_lowpass_single`), then per beam and
+    row the window's max |u| / L and clip flag and the phasors at the row's sample.
     """
     count = tips.shape[0]
     k = tips.shape[1]
-    origin = params[P_ORIGIN]
-    spacing = params[P_SPACING]
-    sigma = params[P_SIGMA]
-    fs2 = params[P_FS2]
-    fs3 = params[P_FS3]
-    lsb2 = params[P_LSB2]
-    lsb3 = params[P_LSB3]
-    quantise = params[P_QUANTISE] != 0.0
-    inv_lsb2 = 1.0 / lsb2 if quantise else 0.0
-    inv_lsb3 = 1.0 / lsb3 if quantise else 0.0
     length = params[P_LENGTH]
-    with_noise = noise_at >= 0
-    for n in range(k):
-        times[n] = origin + float(first_index + n) * spacing
-    # ODR instants in (start, end]: the filtered value at the last raw sample <= t_o
-    odr_period = params[P_ODR_PERIOD]
-    ends = np.empty(n_odr + 1, dtype=np.int64)
-    for r in range(n_odr):
-        t_o = origin + float(odr_index + r) * odr_period
-        stamps[r] = t_o
-        bound = t_o + 1e-12
-        lo = 0                               # searchsorted(bound, side="right") - 1
-        hi = k
-        while lo < hi:
-            mid = (lo + hi) // 2
-            if bound < times[mid]:
-                hi = mid
-            else:
-                lo = mid + 1
-        ends[r] = lo - 1
-    ends[n_odr] = k - 1                       # row n_odr: the sub-step's last sample
-    single = sos_sense.shape[0] == 1 and sos_drive.shape[0] == 1
-    sb0 = sb1 = sb2 = sa1 = sa2 = db0 = db1 = db2 = da1 = da2 = 0.0
-    if single:                                # one section each (order 2): the states in registers
-        sb0 = sos_sense[0, 0]
-        sb1 = sos_sense[0, 1]
-        sb2 = sos_sense[0, 2]
-        sa1 = sos_sense[0, 4]
-        sa2 = sos_sense[0, 5]
-        db0 = sos_drive[0, 0]
-        db1 = sos_drive[0, 1]
-        db2 = sos_drive[0, 2]
-        da1 = sos_drive[0, 4]
-        da2 = sos_drive[0, 5]
+    ends = _odr_ends(params, first_index, odr_index, n_odr, k, times, stamps)
+    clipped = np.empty((count, k), dtype=np.bool_)
+    _adc(params, tips, draws, noise_at, measured, clipped)
+    # the low-pass lanes: 6 per beam, padded to a multiple of 4 and at least 20 (below ~20 lanes
+    # LLVM keeps the lane loop scalar: its runtime alias checks would not pay)
+    width = max(20, (6 * count + 3) // 4 * 4)
+    lanes = np.empty((k, width))
+    _lowpass_inputs(measured, carrier, lanes)
+    if sos_sense.shape[0] == 1 and sos_drive.shape[0] == 1:
+        _lowpass_single(sos_sense, zi_sense, sos_drive, zi_drive, lanes)
+    else:
+        _lowpass_sections(sos_sense, zi_sense, sos_drive, zi_drive, lanes)
     # rows r < n_odr: the instants (window [stop_{r-1}, stop_r), stop_r = ends[r] + 1, phasors at
     # sample ends[r]); row n_odr: the end of the sub-step (window up to K, phasors at K - 1)
-    rows = n_odr + 1
-    captured = np.empty((rows, 6))            # filter outputs at a row's sample (u2 sin, u2 cos, u3 sin,
-    tops = np.empty(rows)                     # u3 cos; drive u3 sin, u3 cos), window max |u| / L, clip
-    hits = np.empty(rows, dtype=np.bool_)
     for b in range(count):
-        p0 = q0 = p1 = q1 = p2 = q2 = p3 = q3 = p4 = q4 = p5 = q5 = 0.0
-        if single:
-            p0 = zi_sense[b, 0, 0]
-            q0 = zi_sense[b, 0, 1]
-            p1 = zi_sense[count + b, 0, 0]
-            q1 = zi_sense[count + b, 0, 1]
-            p2 = zi_sense[2 * count + b, 0, 0]
-            q2 = zi_sense[2 * count + b, 0, 1]
-            p3 = zi_sense[3 * count + b, 0, 0]
-            q3 = zi_sense[3 * count + b, 0, 1]
-            p4 = zi_drive[b, 0, 0]
-            q4 = zi_drive[b, 0, 1]
-            p5 = zi_drive[count + b, 0, 0]
-            q5 = zi_drive[count + b, 0, 1]
-        window = 0                            # the window of the next sample
+        start = 0
         top = drive[D_PENDING_DEFL, b]        # the pending state opens window 0
-        peak = -1.0                           # max |u| of the window's samples so far (-1: none)
         hit = flags[F_PENDING_CLIP, b]
-        capture = 0                           # the next row to capture (rows with no sample: none)
-        while capture < n_odr and ends[capture] < 0:
-            capture += 1
-        for n in range(k):
-            while window < n_odr and n > ends[window]:
-                tops[window] = _window_top(top, peak, length)     # window closed (empty ones keep
-                hits[window] = hit                                 # their start values)
-                window += 1
-                top = 0.0
-                peak = -1.0
-                hit = False
-            t2 = tips[b, n, 0]
-            t3 = tips[b, n, 1]
-            a2 = abs(t2)
-            a3 = abs(t3)
-            a = a2 if a2 >= a3 or a2 != a2 else a3      # max, NaN-propagating
-            if a > peak or a != a:
-                peak = a                      # NaN is sticky (a > NaN is False)
-            if with_noise:
-                at = noise_at + 2 * (b * k + n)
-                m2 = draws[at] * sigma + t2
-                m3 = draws[at + 1] * sigma + t3
-            else:
-                m2 = t2
-                m3 = t3
-            if abs(m2) > fs2:
-                hit = True
-                m2 = fs2 if m2 > 0.0 else -fs2
-            if abs(m3) > fs3:
-                hit = True
-                m3 = fs3 if m3 > 0.0 else -fs3
-            if quantise:
-                m2 = _adc_code(m2, lsb2, inv_lsb2) * lsb2
-                m3 = _adc_code(m3, lsb3, inv_lsb3) * lsb3
-            measured[b, n, 0] = m2
-            measured[b, n, 1] = m3
-            c = carrier[b, n]
-            s2 = 2.0 * c.imag
-            c2 = 2.0 * c.real
-            v0 = m2 * s2
-            v1 = m2 * c2
-            v2 = m3 * s2
-            v3 = m3 * c2
-            if single:                        # _sos_step, the six recursions interleaved
-                y0 = sb0 * v0 + p0
-                y1 = sb0 * v1 + p1
-                y2 = sb0 * v2 + p2
-                y3 = sb0 * v3 + p3
-                y4 = db0 * v2 + p4
-                y5 = db0 * v3 + p5
-                p0 = sb1 * v0 - sa1 * y0 + q0
-                p1 = sb1 * v1 - sa1 * y1 + q1
-                p2 = sb1 * v2 - sa1 * y2 + q2
-                p3 = sb1 * v3 - sa1 * y3 + q3
-                p4 = db1 * v2 - da1 * y4 + q4
-                p5 = db1 * v3 - da1 * y5 + q5
-                q0 = sb2 * v0 - sa2 * y0
-                q1 = sb2 * v1 - sa2 * y1
-                q2 = sb2 * v2 - sa2 * y2
-                q3 = sb2 * v3 - sa2 * y3
-                q4 = db2 * v2 - da2 * y4
-                q5 = db2 * v3 - da2 * y5
-            else:
-                y0 = _sos_step(sos_sense, zi_sense, b, v0)
-                y1 = _sos_step(sos_sense, zi_sense, count + b, v1)
-                y2 = _sos_step(sos_sense, zi_sense, 2 * count + b, v2)
-                y3 = _sos_step(sos_sense, zi_sense, 3 * count + b, v3)
-                y4 = _sos_step(sos_drive, zi_drive, b, v2)
-                y5 = _sos_step(sos_drive, zi_drive, count + b, v3)
-            while capture < rows and ends[capture] == n:
-                captured[capture, 0] = y0
-                captured[capture, 1] = y1
-                captured[capture, 2] = y2
-                captured[capture, 3] = y3
-                captured[capture, 4] = y4
-                captured[capture, 5] = y5
-                capture += 1
-        while window < n_odr:                 # windows past the last sample: empty
-            tops[window] = _window_top(top, peak, length)
-            hits[window] = hit
-            window += 1
-            top = 0.0
-            peak = -1.0
-            hit = False
-        tops[n_odr] = _window_top(top, peak, length)
-        hits[n_odr] = hit
-        if single:
-            zi_sense[b, 0, 0] = p0
-            zi_sense[b, 0, 1] = q0
-            zi_sense[count + b, 0, 0] = p1
-            zi_sense[count + b, 0, 1] = q1
-            zi_sense[2 * count + b, 0, 0] = p2
-            zi_sense[2 * count + b, 0, 1] = q2
-            zi_sense[3 * count + b, 0, 0] = p3
-            zi_sense[3 * count + b, 0, 1] = q3
-            zi_drive[b, 0, 0] = p4
-            zi_drive[b, 0, 1] = q4
-            zi_drive[count + b, 0, 0] = p5
-            zi_drive[count + b, 0, 1] = q5
-        for r in range(rows):
+        for r in range(n_odr + 1):
+            stop = ends[r] + 1
+            top = _window_top(top, _window_peak(tips, b, start, stop), length)
+            for n in range(start, stop):
+                hit |= clipped[b, n]
             j = ends[r]
             if j >= 0:
-                zs = complex(captured[r, 0], captured[r, 1])
-                zr = complex(captured[r, 2], captured[r, 3])
-                zd = complex(captured[r, 4], captured[r, 5])
+                zs = complex(lanes[j, 6 * b], lanes[j, 6 * b + 1])
+                zr = complex(lanes[j, 6 * b + 2], lanes[j, 6 * b + 3])
+                zd = complex(lanes[j, 6 * b + 4], lanes[j, 6 * b + 5])
             else:
                 zs = z_state[Z_SENSE, b]
                 zd = z_state[Z_DRIVE, b]
@@ -445,15 +487,18 @@ def _sample_work(params, first_index, odr_index, n_odr, tips, draws, noise_at, c
                 rows_c[r, b] = zs * ref
                 rows_f[r, RF_DRIVE_AMP, b] = cabs(zd)
                 rows_f[r, RF_SENSE_AMP, b] = cabs(zs)
-                rows_f[r, RF_DEFL, b] = tops[r]
+                rows_f[r, RF_DEFL, b] = top
                 rows_b[r, RB_READY, b] = flags[F_READY, b]
-                rows_b[r, RB_CLIP, b] = hits[r]
+                rows_b[r, RB_CLIP, b] = hit
             else:
                 z_state[Z_SENSE, b] = zs
                 z_state[Z_DRIVE, b] = zd
                 z_state[Z_REF, b] = zr
-                drive[D_PENDING_DEFL, b] = tops[r]
-                flags[F_PENDING_CLIP, b] = hits[r]
+                drive[D_PENDING_DEFL, b] = top
+                flags[F_PENDING_CLIP, b] = hit
+            start = stop
+            top = 0.0
+            hit = False
 
 
 @numba.njit(cache=True)
