@@ -185,6 +185,17 @@ def _fma(typingctx, a, b, c):
     return sig, codegen
 
 
+@intrinsic
+def _double_from_bits(typingctx, bits):
+    """Return the float64 whose IEEE 754 bit pattern is the int64 ``bits`` (a bitcast)."""
+    sig = types.float64(types.int64)
+
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.DoubleType())
+
+    return sig, codegen
+
+
 @numba.njit(cache=True, inline="always")
 def _cmul(x, y):
     """Multiply x * y as numpy's SIMD complex product: (fma(a, c, -(b d)), fma(a, d, b c))."""
@@ -275,15 +286,14 @@ def _odr_ends(params, first_index, odr_index, n_odr, k, times, stamps):
     return ends
 
 
-@numba.njit(cache=True)
-def _adc(params, tips, draws, noise_at, measured, clipped):
-    """Pick-off noise, ADC clip and quantisation of every raw sample: ``measured`` (B, K, 2), ``clipped`` (B, K).
+@numba.njit(cache=True, inline="always")
+def _adc_pass(params, values, noise, with_noise, measured, clipped, exact):
+    """Return how many codes were near a tie; see :func:`_adc` (``exact``: ``_adc_code`` with its division).
 
-    The clip as selects (the same values: the rail where |m| > full scale, NaN passes) and the
-    ADC code's rare near-tie division as a select too: the loop vectorises.
+    Element i of the flat (B K 2,) arrays is channel i % 2 (u2, u3) of its sample. Without
+    ``exact`` the code is rint of the product with 1 / lsb and the near-tie test of
+    ``_adc_code`` is only counted (the division would keep the loop scalar).
     """
-    count = tips.shape[0]
-    k = tips.shape[1]
     sigma = params[P_SIGMA]
     fs2 = params[P_FS2]
     fs3 = params[P_FS3]
@@ -292,27 +302,47 @@ def _adc(params, tips, draws, noise_at, measured, clipped):
     quantise = params[P_QUANTISE] != 0.0
     inv_lsb2 = 1.0 / lsb2 if quantise else 0.0
     inv_lsb3 = 1.0 / lsb3 if quantise else 0.0
+    near_ties = 0                             # a count: an integer sum vectorises, a bool or did not
+    for i in range(values.shape[0]):
+        odd = (i & 1) != 0
+        full_scale = fs3 if odd else fs2
+        m = values[i]
+        if with_noise:
+            m = noise[i] * sigma + m
+        over = abs(m) > full_scale
+        clipped[i] = over
+        rail = full_scale if m > 0.0 else -full_scale
+        m = rail if over else m
+        if quantise:
+            lsb = lsb3 if odd else lsb2
+            inv_lsb = inv_lsb3 if odd else inv_lsb2
+            if exact:
+                code = _adc_code(m, lsb, inv_lsb)
+            else:
+                q = m * inv_lsb
+                code = np.rint(q)
+                near_ties += 1 if abs(abs(q - code) - 0.5) <= 1e-15 * abs(q) else 0
+            m = code * lsb
+        measured[i] = m
+    return near_ties
+
+
+@numba.njit(cache=True)
+def _adc(params, tips, draws, noise_at, measured, clipped):
+    """Pick-off noise, ADC clip and quantisation of every raw sample: ``measured`` (B, K, 2), ``clipped`` (B, K, 2).
+
+    The clip as selects (the rail where |m| > full scale; NaN passes), in a loop that vectorises;
+    when some code was within ``_adc_code``'s 1e-15 of a tie (rare), the loop again with its
+    division: the same values bit for bit.
+    """
+    size = tips.shape[0] * tips.shape[1] * 2
+    values = tips.reshape(size)
     with_noise = noise_at >= 0
-    for b in range(count):
-        for n in range(k):
-            m2 = tips[b, n, 0]
-            m3 = tips[b, n, 1]
-            if with_noise:
-                at = noise_at + 2 * (b * k + n)
-                m2 = draws[at] * sigma + m2
-                m3 = draws[at + 1] * sigma + m3
-            over2 = abs(m2) > fs2
-            over3 = abs(m3) > fs3
-            clipped[b, n] = over2 | over3
-            rail2 = fs2 if m2 > 0.0 else -fs2
-            rail3 = fs3 if m3 > 0.0 else -fs3
-            m2 = rail2 if over2 else m2
-            m3 = rail3 if over3 else m3
-            if quantise:
-                m2 = _adc_code(m2, lsb2, inv_lsb2) * lsb2
-                m3 = _adc_code(m3, lsb3, inv_lsb3) * lsb3
-            measured[b, n, 0] = m2
-            measured[b, n, 1] = m3
+    noise = draws[noise_at:noise_at + size] if with_noise else values
+    flat = measured.reshape(size)
+    flags = clipped.reshape(size)
+    if _adc_pass(params, values, noise, with_noise, flat, flags, False) > 0:
+        _adc_pass(params, values, noise, with_noise, flat, flags, True)
 
 
 @numba.njit(cache=True)
@@ -320,25 +350,22 @@ def _lowpass_inputs(measured, carrier, lanes):
     """Write the I/Q demodulation products into ``lanes`` (K, W), beam b's six in columns 6b..6b+5.
 
     m2 2 sin, m2 2 cos, m3 2 sin, m3 2 cos (the four sense low-pass inputs), then m3 2 sin, m3 2 cos
-    again (the two drive ones); columns 6B..W-1 (padding) are zeros.
+    again (the two drive ones). Columns 6B..W-1 (padding) are not written.
     """
-    count = measured.shape[0]
-    for n in range(measured.shape[1]):
-        for b in range(count):
+    for b in range(measured.shape[0]):
+        x = lanes[:, 6 * b:6 * b + 6]
+        for n in range(measured.shape[1]):
             c = carrier[b, n]
             s2 = 2.0 * c.imag
             c2 = 2.0 * c.real
             m2 = measured[b, n, 0]
             m3 = measured[b, n, 1]
-            j = 6 * b
-            lanes[n, j] = m2 * s2
-            lanes[n, j + 1] = m2 * c2
-            lanes[n, j + 2] = m3 * s2
-            lanes[n, j + 3] = m3 * c2
-            lanes[n, j + 4] = m3 * s2
-            lanes[n, j + 5] = m3 * c2
-        for j in range(6 * count, lanes.shape[1]):
-            lanes[n, j] = 0.0
+            x[n, 0] = m2 * s2
+            x[n, 1] = m2 * c2
+            x[n, 2] = m3 * s2
+            x[n, 3] = m3 * c2
+            x[n, 4] = m3 * s2
+            x[n, 5] = m3 * c2
 
 
 @numba.njit(cache=True)
@@ -346,12 +373,14 @@ def _lowpass_single(sos_sense, zi_sense, sos_drive, zi_drive, lanes):
     """Run the one-section low-passes of all beams over ``lanes`` (K, W) (see :func:`_lowpass_inputs`), in place.
 
     ``_sos_step``'s recursion, the same operations, one lane per filter: the 6 B chains advance
-    together sample by sample, in a loop over the lanes that vectorises (one chain alone is
-    latency-bound). The filter states (``zi_sense``, ``zi_drive``) are updated in place.
+    together sample by sample, in a loop over the lanes that vectorises (one beam's six chains
+    alone keep the scalar FP units busy); the padding lanes get zeros. The filter states
+    (``zi_sense``, ``zi_drive``) are updated in place.
     """
     count = zi_drive.shape[0] // 2
     width = lanes.shape[1]
-    coef = np.zeros((5, width))               # b0, b1, b2, a1, a2 of each lane (padding: 0)
+    lanes[:, 6 * count:] = 0.0
+    coef = np.zeros((5, width))               # two arrays, not views of one: measured faster
     state = np.zeros((2, width))
     for b in range(count):
         for c in range(6):
@@ -359,7 +388,7 @@ def _lowpass_single(sos_sense, zi_sense, sos_drive, zi_drive, lanes):
             zi = zi_sense if c < 4 else zi_drive
             row = (c if c < 4 else c - 4) * count + b
             j = 6 * b + c
-            coef[0, j] = sos[0, 0]
+            coef[0, j] = sos[0, 0]                 # b0, b1, b2, a1, a2
             coef[1, j] = sos[0, 1]
             coef[2, j] = sos[0, 2]
             coef[3, j] = sos[0, 4]
@@ -403,28 +432,30 @@ def _lowpass_sections(sos_sense, zi_sense, sos_drive, zi_drive, lanes):
 
 
 @numba.njit(cache=True, inline="always")
-def _window_peak(tips, b, start, stop):
+def _window_peak(tips, bits, start, stop):
     """Return the max over samples start..stop-1 of max(|u2|, |u3|) (-1: none; NaN: some NaN).
 
-    The running max of the samples in order, NaN sticky (the last NaN met is kept): the max
-    alone, in a vectorisable loop; the ordered NaN-keeping loop only when a NaN was seen.
+    ``tips`` (K, 2) a beam's tips, ``bits`` their int64 view. For non-negative doubles the bit
+    patterns order as the values, and |u|'s is u's with the sign bit cleared: the max of those
+    (an integer reduction, which vectorises) is the max |u| exactly. A NaN's pattern is above
+    +inf's: then the running max of the samples in order, NaN sticky (the last NaN met is kept).
     """
+    window = bits[2 * start:2 * stop]          # indices from 0: no wraparound selects, the loop vectorises
+    top_bits = -1
+    for i in range(window.shape[0]):
+        v = window[i] & 0x7FFFFFFFFFFFFFFF
+        top_bits = v if v > top_bits else top_bits
+    if top_bits < 0:
+        return -1.0
+    if top_bits <= 0x7FF0000000000000:
+        return _double_from_bits(top_bits)
     peak = -1.0
-    seen_nan = False
     for n in range(start, stop):
-        a2 = abs(tips[b, n, 0])
-        a3 = abs(tips[b, n, 1])
-        a = a2 if a2 >= a3 else a3
-        seen_nan |= (a2 != a2) | (a3 != a3)
-        peak = a if a > peak else peak
-    if seen_nan:
-        peak = -1.0
-        for n in range(start, stop):
-            a2 = abs(tips[b, n, 0])
-            a3 = abs(tips[b, n, 1])
-            a = a2 if a2 >= a3 or a2 != a2 else a3      # max, NaN-propagating
-            if a > peak or a != a:
-                peak = a
+        a2 = abs(tips[n, 0])
+        a3 = abs(tips[n, 1])
+        a = a2 if a2 >= a3 or a2 != a2 else a3      # max, NaN-propagating
+        if a > peak or a != a:
+            peak = a
     return peak
 
 
@@ -450,7 +481,7 @@ def _sample_work(params, first_index, odr_index, n_odr, tips, draws, noise_at, c
     k = tips.shape[1]
     length = params[P_LENGTH]
     ends = _odr_ends(params, first_index, odr_index, n_odr, k, times, stamps)
-    clipped = np.empty((count, k), dtype=np.bool_)
+    clipped = np.empty((count, k, 2), dtype=np.uint8)
     _adc(params, tips, draws, noise_at, measured, clipped)
     # the low-pass lanes: 6 per beam, padded to a multiple of 4 and at least 20 (below ~20 lanes
     # LLVM keeps the lane loop scalar: its runtime alias checks would not pay)
@@ -463,15 +494,21 @@ def _sample_work(params, first_index, odr_index, n_odr, tips, draws, noise_at, c
         _lowpass_sections(sos_sense, zi_sense, sos_drive, zi_drive, lanes)
     # rows r < n_odr: the instants (window [stop_{r-1}, stop_r), stop_r = ends[r] + 1, phasors at
     # sample ends[r]); row n_odr: the end of the sub-step (window up to K, phasors at K - 1)
+    bits = tips.view(np.int64)
     for b in range(count):
+        beam_bits = bits[b].reshape(2 * k)
+        beam_clipped = clipped[b].reshape(2 * k)
         start = 0
         top = drive[D_PENDING_DEFL, b]        # the pending state opens window 0
         hit = flags[F_PENDING_CLIP, b]
         for r in range(n_odr + 1):
             stop = ends[r] + 1
-            top = _window_top(top, _window_peak(tips, b, start, stop), length)
-            for n in range(start, stop):
-                hit |= clipped[b, n]
+            top = _window_top(top, _window_peak(tips[b], beam_bits, start, stop), length)
+            window = beam_clipped[2 * start:2 * stop]
+            clips = 0
+            for i in range(window.shape[0]):
+                clips += window[i]
+            hit |= clips > 0
             j = ends[r]
             if j >= 0:
                 zs = complex(lanes[j, 6 * b], lanes[j, 6 * b + 1])
