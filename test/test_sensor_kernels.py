@@ -421,3 +421,148 @@ def test_adc_codes_from_the_reciprocal_are_the_divisions():
         spread = rng.uniform(-2 ** 15, 2 ** 15, 400_000) * lsb
         signed_zero = np.array([0.0, -0.0, 0.49 * lsb, -0.49 * lsb, 0.5 * lsb, -0.5 * lsb])
         assert mismatches(np.concatenate([near, spread, signed_zero]), lsb) == 0, lsb
+
+
+def _straight_sample_work(params, first_index, odr_index, n_odr, tips, draws, noise_at, carrier, sos_sense,
+                          zi_sense, sos_drive, zi_drive, z_state, drive, flags):
+    """Do the raw-sample electronics of a chain sub-step plainly, sample by sample, in Python floats.
+
+    Steps 2.-3. of ``_reference_step.ReferenceStep.substep``: noise add, ADC clip and rint(value / lsb),
+    the I/Q products with the carrier, the direct-form-II-transposed sections (scipy's sosfilt),
+    per ODR instant the filtered values at its last raw sample <= t_o + 1e-12 (none: the carried
+    phasors), the window's max |u| / L and clip flag. Returns the kernel's outputs; the states are
+    updated in place.
+    """
+    from gyro_sim_ros.sensor import _kernel_layout as lay
+    count, k = tips.shape[0], tips.shape[1]
+    origin, spacing = params[lay.P_ORIGIN], params[lay.P_SPACING]
+    times = np.array([origin + float(first_index + n) * spacing for n in range(k)])
+    stamps = np.array([origin + float(odr_index + r) * params[lay.P_ODR_PERIOD] for r in range(n_odr)])
+    last = [int(np.searchsorted(times, t + 1e-12, side="right")) - 1 for t in stamps] + [k - 1]
+    full = (params[lay.P_FS2], params[lay.P_FS3])
+    lsb = (params[lay.P_LSB2], params[lay.P_LSB3])
+    measured = np.empty((count, k, 2))
+    clipped = np.zeros((count, k), bool)
+    filtered = np.empty((count, k, 6))
+    for b in range(count):
+        for n in range(k):
+            m = [float(tips[b, n, 0]), float(tips[b, n, 1])]
+            for c in range(2):
+                if noise_at >= 0:
+                    m[c] = float(draws[noise_at + 2 * (b * k + n) + c]) * params[lay.P_SIGMA] + m[c]
+                if abs(m[c]) > full[c]:
+                    clipped[b, n] = True
+                    m[c] = full[c] if m[c] > 0.0 else -full[c]
+                if params[lay.P_QUANTISE] != 0.0:
+                    m[c] = float(np.rint(m[c] / lsb[c])) * lsb[c]
+            measured[b, n] = m
+            s2, c2 = 2.0 * carrier[b, n].imag, 2.0 * carrier[b, n].real
+            inputs = [m[0] * s2, m[0] * c2, m[1] * s2, m[1] * c2, m[1] * s2, m[1] * c2]
+            for j, x in enumerate(inputs):
+                sos, zi, row = (sos_sense, zi_sense, j * count + b) if j < 4 else (sos_drive, zi_drive,
+                                                                                   (j - 4) * count + b)
+                for s in range(sos.shape[0]):
+                    y = sos[s, 0] * x + zi[row, s, 0]
+                    zi[row, s, 0] = sos[s, 1] * x - sos[s, 4] * y + zi[row, s, 1]
+                    zi[row, s, 1] = sos[s, 2] * x - sos[s, 5] * y
+                    x = y
+                filtered[b, n, j] = x
+    rows_f = np.empty((n_odr, 3, count))
+    rows_c = np.empty((n_odr, count), complex)
+    rows_b = np.empty((n_odr, 2, count), bool)
+    for b in range(count):
+        start, top, hit = 0, drive[lay.D_PENDING_DEFL, b], bool(flags[lay.F_PENDING_CLIP, b])
+        for r, j in enumerate(last):
+            window = range(start, j + 1)
+            if len(window):
+                deflections = np.abs(tips[b, start:j + 1])
+                peak = np.nan if np.isnan(deflections).any() else float(deflections.max())
+                if peak / params[lay.P_LENGTH] > top or np.isnan(peak):
+                    top = peak / params[lay.P_LENGTH]
+                hit = hit or bool(clipped[b, window].any())
+            if j >= 0:
+                zs, zr, zd = (complex(filtered[b, j, 2 * i], filtered[b, j, 2 * i + 1]) for i in range(3))
+            else:
+                zs, zd, zr = (complex(z_state[row, b]) for row in (lay.Z_SENSE, lay.Z_DRIVE, lay.Z_REF))
+            if r < n_odr:
+                amp_r = abs(zr)
+                rows_c[r, b] = zs * (zr.conjugate() / complex(amp_r if amp_r > 0 else 1.0, 0.0))
+                rows_f[r, lay.RF_DRIVE_AMP, b], rows_f[r, lay.RF_SENSE_AMP, b] = abs(zd), abs(zs)
+                rows_f[r, lay.RF_DEFL, b] = top
+                rows_b[r, lay.RB_READY, b], rows_b[r, lay.RB_CLIP, b] = flags[lay.F_READY, b], hit
+            else:
+                z_state[lay.Z_SENSE, b], z_state[lay.Z_DRIVE, b], z_state[lay.Z_REF, b] = zs, zd, zr
+                drive[lay.D_PENDING_DEFL, b], flags[lay.F_PENDING_CLIP, b] = top, hit
+            start, top, hit = max(start, j + 1), 0.0, False
+    return times, measured, stamps, rows_f, rows_c, rows_b
+
+
+def _electronics_case(rng, count, k, n_odr, sections, noise, quantise, clipping, nan, rows_before, ties):
+    """Random arguments of ``_sample_work``: tips ~1 um, the ADC full scales below them when ``clipping``."""
+    from gyro_sim_ros.sensor import _kernel_layout as lay
+    params = np.zeros(lay.N_PARAMS)
+    params[lay.P_ORIGIN] = rng.uniform(-1.0, 1.0)
+    params[lay.P_SPACING] = 1e-3 / 84
+    params[lay.P_SIGMA] = 1e-8
+    params[lay.P_FS2], params[lay.P_FS3] = (0.7e-6, 0.9e-6) if clipping else (1e-5, 2e-5)
+    params[lay.P_LSB2], params[lay.P_LSB3] = params[lay.P_FS2] / 2 ** 15, params[lay.P_FS3] / 2 ** 15
+    params[lay.P_QUANTISE] = float(quantise)
+    params[lay.P_LENGTH] = 1.2e-3
+    params[lay.P_ODR_PERIOD] = 1e-3 / max(n_odr, 1) if not rows_before else 1e-5
+    first_index = int(rng.integers(0, 1000))
+    start = (first_index * params[lay.P_SPACING]) / params[lay.P_ODR_PERIOD]
+    # rows_before: the instants just before the first sample (rows with no sample, the carried phasors)
+    odr_index = math.floor(start) - n_odr + 1 if rows_before else math.ceil(start)
+    tips = rng.normal(0.0, 1e-6, (count, k, 2))
+    if ties and k:                           # at the ADC's half-LSB ties, where the kernel divides
+        codes = rng.integers(-2 ** 10, 2 ** 10, (count, k, 2)) + 0.5
+        tips = codes * np.array([params[lay.P_LSB2], params[lay.P_LSB3]])
+    if nan and k:
+        tips[rng.integers(count), rng.integers(k), rng.integers(2)] = np.nan
+    draws = rng.normal(size=3 + 2 * count * k)
+    carrier = np.exp(1j * rng.uniform(0.0, 2.0 * np.pi, (count, k)))
+    sos = [rng.uniform(-0.5, 0.5, (sections, 6)) for _ in range(2)]
+    z_state = rng.normal(size=(3, count)) + 1j * rng.normal(size=(3, count))
+    return [params, first_index, odr_index, n_odr, tips, draws, 3 if noise else -1, carrier,
+            sos[0], rng.normal(size=(4 * count, sections, 2)), sos[1], rng.normal(size=(2 * count, sections, 2)),
+            z_state, rng.normal(size=(lay.D_ROWS, count)), rng.integers(0, 2, (lay.F_ROWS, count)).astype(bool)]
+
+
+def _same_bits(a, b):
+    """Whether a and b are the same, bit for bit, NaN payloads aside (NaNs in the same places)."""
+    a, b = np.asarray(a), np.asarray(b)
+    if a.dtype.kind == "c":
+        a, b = a.view(float), b.view(float)
+    if a.dtype.kind != "f":
+        return a.shape == b.shape and bool((a == b).all())
+    nan = np.isnan(a)
+    return a.shape == b.shape and bool((nan == np.isnan(b)).all()) and a[~nan].tobytes() == b[~nan].tobytes()
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_sample_work_is_the_straightforward_loop_bit_for_bit(seed):
+    """The raw-sample kernel (passes over all beams, vectorised lanes) gives the plain loop's outputs and states.
+
+    Random tips, draws and carriers with and without pick-off noise, quantisation on and off,
+    clipping, NaN tips, 0-3 ODR instants, instants before the first sample (no sample: the
+    carried phasors), K = 0, tips at the ADC's ties, one and two filter sections, 1-4 beams.
+    """
+    rng = np.random.default_rng(seed)
+    for _ in range(40):
+        count, k = int(rng.integers(1, 5)), int(rng.choice([0, 1, 7, 84]))
+        case = _electronics_case(rng, count, k, int(rng.integers(0, 4)), int(rng.choice([1, 1, 2])),
+                                 bool(rng.integers(2)), bool(rng.integers(2)), bool(rng.integers(2)),
+                                 rng.random() < 0.2, rng.random() < 0.2, rng.random() < 0.2)
+        n_odr = case[3]
+        kernel_args = [np.array(x) if isinstance(x, np.ndarray) else x for x in case]
+        plain_args = [np.array(x) if isinstance(x, np.ndarray) else x for x in case]
+        times, measured = np.full(k, np.nan), np.full((count, k, 2), np.nan)
+        stamps, rows_f = np.full(n_odr, np.nan), np.full((n_odr, 3, count), np.nan)
+        rows_c, rows_b = np.full((n_odr, count), np.nan, complex), np.zeros((n_odr, 2, count), bool)
+        sensor_kernels._sample_work(*kernel_args, times, measured, stamps, rows_f, rows_c, rows_b)
+        want = _straight_sample_work(*plain_args)
+        for name, got, expected in zip(("times", "measured", "stamps", "rows_f", "rows_c", "rows_b"),
+                                       (times, measured, stamps, rows_f, rows_c, rows_b), want, strict=True):
+            assert _same_bits(got, expected), name
+        for index in (9, 11, 12, 13, 14):     # zi_sense, zi_drive, z_state, drive, flags
+            assert _same_bits(kernel_args[index], plain_args[index]), index
