@@ -397,7 +397,7 @@ def test_numpy_backend_does_not_import_numba(tmp_path, repo_root):
 def test_adc_codes_from_the_reciprocal_are_the_divisions():
     """The ADC code from value * (1 / lsb) (with the division near ties) is rint(value / lsb), bit for bit."""
     numba = pytest.importorskip("numba")
-    code_of = sensor_kernels._adc_code           # the kernel's helper (inline in _sample_work)
+    code_of = sensor_kernels._adc_code           # the kernel's helper (_adc's exact pass near ties)
 
     @numba.njit
     def mismatches(values, lsb):

@@ -473,9 +473,13 @@ def _sample_work(params, first_index, odr_index, n_odr, tips, draws, noise_at, c
     Writes ``times`` (K,), ``measured`` (B, K, 2) and, per ODR instant r < ``n_odr``,
     ``stamps[r]``, ``rows_c[r]`` = z_rel, ``rows_f[r]`` (RF_* rows), ``rows_b[r]`` (RB_*).
 
-    In passes, each over all beams and samples: the per-sample work with no recurrence
-    (:func:`_adc`, :func:`_lowpass_inputs`), the low-pass recursions (:func:`_lowpass_single`), then per beam and
-    row the window's max |u| / L and clip flag and the phasors at the row's sample.
+    In passes over all beams and samples, each the same operations per element as the plain
+    sample-by-sample loop (bit for bit; ``test_sensor_kernels.py`` compares the two): the
+    per-sample work with no recurrence (:func:`_adc`, vectorised; :func:`_lowpass_inputs`), the
+    low-pass recursions of all beams together (:func:`_lowpass_single`, vectorised over the
+    filters), then per beam and row the window's max |u| / L and clip flag (vectorised
+    reductions) and the phasors at the row's sample. ``tips``, ``draws`` and ``measured``
+    are C-contiguous (they are flattened and viewed as int64 here).
     """
     count = tips.shape[0]
     k = tips.shape[1]
