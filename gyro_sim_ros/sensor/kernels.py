@@ -328,6 +328,15 @@ def _adc_pass(params, values, noise, with_noise, measured, clipped, exact):
 
 
 @numba.njit(cache=True)
+def _adc_exact(params, values, noise, with_noise, measured, clipped):
+    """Do :func:`_adc_pass` with ``_adc_code``'s division (the rare near-tie case).
+
+    A function of its own: inlined next to the fast pass, it kept LLVM from vectorising that one.
+    """
+    _adc_pass(params, values, noise, with_noise, measured, clipped, True)
+
+
+@numba.njit(cache=True)
 def _adc(params, tips, draws, noise_at, measured, clipped):
     """Pick-off noise, ADC clip and quantisation of every raw sample: ``measured`` (B, K, 2), ``clipped`` (B, K, 2).
 
@@ -342,7 +351,7 @@ def _adc(params, tips, draws, noise_at, measured, clipped):
     flat = measured.reshape(size)
     flags = clipped.reshape(size)
     if _adc_pass(params, values, noise, with_noise, flat, flags, False) > 0:
-        _adc_pass(params, values, noise, with_noise, flat, flags, True)
+        _adc_exact(params, values, noise, with_noise, flat, flags)
 
 
 @numba.njit(cache=True)
