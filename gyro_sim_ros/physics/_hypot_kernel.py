@@ -53,3 +53,38 @@ def hypot(x, y):
 def cabs(z):
     """|z| of a complex z: :func:`hypot` of its parts (numba's ``abs(z)``, the same bits)."""
     return hypot(z.real, z.imag)
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def hypot_lanes(x, y, out, lanes):
+    """out[:lanes] = :func:`hypot` (x, y) lane by lane, its common case without branches.
+
+    Both arms of each ``if`` of :func:`hypot` are computed with the same operations and one
+    is selected, so LLVM vectorizes the lane loops (two: a loop holding one long-latency
+    operation lets the lanes' vectors overlap). Returns the count of lanes outside that
+    common case (huge, tiny or non-finite: their ``out`` is garbage; the caller must then
+    take :func:`hypot`). Compile into an ``error_model="numpy"`` caller: with Python's error
+    model each division carries a zero test, which stops the vectorizer.
+    """
+    irregular = 0
+    for lane in range(lanes):
+        ax = abs(x[lane])
+        ay = abs(y[lane])
+        hi = ay if ax < ay else ax
+        lo = ax if ax < ay else ay
+        common = (hi <= _LARGE) & ((lo >= _TINY) | (lo == 0.0))    # lo == 0: hypot's ax + 0, as ax + lo
+        irregular += 0 if common else 1
+        out[lane] = math.sqrt(hi * hi + lo * lo)
+    for lane in range(lanes):
+        ax = abs(x[lane])
+        ay = abs(y[lane])
+        hi = ay if ax < ay else ax
+        lo = ax if ax < ay else ay
+        h = out[lane]
+        close = h <= 2.0 * lo
+        delta = h - (lo if close else hi)
+        t1 = hi * (2.0 * delta - hi) if close else 2.0 * delta * (hi - 2.0 * lo)
+        t2 = (delta - 2.0 * (hi - lo)) * delta if close else (4.0 * delta - lo) * lo + delta * delta
+        corrected = h - (t1 + t2) / (2.0 * h)
+        out[lane] = hi + lo if lo <= hi * _EPS else corrected
+    return irregular

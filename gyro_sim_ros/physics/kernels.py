@@ -13,7 +13,8 @@ and the callers take the numpy path.
 Callers take this module for the ``"numba"`` backend only (``backend.kernel_module``): it,
 and numba, are imported on the first step, not with the package; ``cache=True`` compiles in
 the first process and later ones load the machine code from ``__pycache__`` (flushed when
-closed_form.py, _exprel_kernel.py, _harmonic_kernel.py, _modal_kernel.py or _hypot_kernel.py,
+closed_form.py, _exprel_kernel.py, _harmonic_kernel.py, _modal_kernel.py, _hypot_kernel.py or
+_roots_kernel.py,
 compiled in, changes: ``backend.refresh_stale_caches``).
 """
 
@@ -33,27 +34,13 @@ from gyro_sim_ros.physics._harmonic_kernel import (
     sample_scale,
     uniform_layout,
 )
-from gyro_sim_ros.physics._hypot_kernel import cabs, hypot
+from gyro_sim_ros.physics._hypot_kernel import cabs
 from gyro_sim_ros.physics._modal_kernel import modal_projection, packed_views, physical_state_into
+from gyro_sim_ros.physics._roots_kernel import LANE_BLOCK, roots_lanes, roots_scalar
 from gyro_sim_ros.physics.backend import cached_dispatchers, refresh_stale_caches
 from gyro_sim_ros.physics.closed_form import CONDITION_MAX, ITERATIONS_MIN, OSCILLATORY_MIN
 
 _ITERATIONS = ITERATIONS_MIN   # == ITERATIONS_MAX (checked by the caller)
-
-
-@numba.njit(cache=True)
-def _csqrt(z):
-    """Principal complex square root (C99 csqrt for finite z; numba's cmath.sqrt is slow)."""
-    x = z.real
-    y = z.imag
-    if x == 0.0 and y == 0.0:
-        return complex(0.0, y)
-    if not (abs(x) < 1e300 and abs(y) < 1e300):
-        return cmath.sqrt(z)               # inf, nan, or near overflow
-    t = math.sqrt(0.5 * (abs(x) + hypot(x, y)))
-    if x >= 0.0:
-        return complex(t, 0.5 * (y / t))
-    return complex(0.5 * (abs(y) / t), math.copysign(t, y))
 
 
 @numba.njit(cache=True)
@@ -86,11 +73,14 @@ def closed_form_into(coeffs, scales, blocks, tip_output, conservative, use_conse
     tip_vectors = packed[:, 2 * size:2 * size + 2]
     rates = packed[:, 2 * size + 2]
     neg_inv_rates = packed[:, 2 * size + 3]
-    work = np.empty((7, lanes), dtype=np.complex128)         # one allocation for the lanes' values
-    mu_all, r_all, q2, q1, q0, shift, base = work[0], work[1], work[2], work[3], work[4], work[5], work[6]
-    for lane in range(lanes):
-        beam = lane // half
-        k = (lane % half) // 2
+    padded = -(-lanes // LANE_BLOCK) * LANE_BLOCK
+    work = np.empty((16, padded))           # one allocation for the lanes' values (rows: see roots_lanes)
+    q2, q1, q0, shift, base, sign = work[0], work[1], work[2], work[3], work[4], work[5]
+    mu_all, mu_imag, r_all, r_imag, dist_before, dist_last = work[6], work[7], work[8], work[9], work[10], work[11]
+    for lane in range(padded):
+        source = lane % lanes                # padding lanes: copies of real ones
+        beam = source // half
+        k = (source % half) // 2
         base_index = 8 * k
         f0 = coeffs[beam, base_index]
         f1 = coeffs[beam, base_index + 1]
@@ -100,31 +90,27 @@ def closed_form_into(coeffs, scales, blocks, tip_output, conservative, use_conse
         f5 = coeffs[beam, base_index + 5]
         f6 = coeffs[beam, base_index + 6]
         f7 = coeffs[beam, base_index + 7]
-        q2[lane] = complex(f2 * f2 + f4 * f6, 0.0)
-        q1[lane] = complex(2.0 * (f2 * f3) + f4 * f7 + f6 * f5, 0.0)
-        q0[lane] = complex(f3 * f3 + f5 * f7, 0.0)
-        shift[lane] = complex(-0.5 * f0, 0.0)
-        base[lane] = complex(f1 - 0.25 * (f0 * f0), 0.0)
-        mu_all[lane] = 1j * _csqrt(base[lane]) + shift[lane]
-    # fixed-point iteration; iterations outside, lanes inside (independent lanes overlap in
-    # the CPU: each iteration is a latency-bound chain of square roots). The convergence
-    # test is on the max over lanes, as in the numpy code.
+        q2[lane] = f2 * f2 + f4 * f6
+        q1[lane] = 2.0 * (f2 * f3) + f4 * f7 + f6 * f5
+        q0[lane] = f3 * f3 + f5 * f7
+        shift[lane] = -0.5 * f0
+        base[lane] = f1 - 0.25 * (f0 * f0)
+        sign[lane] = 1.0 if source % 2 == 0 else -1.0
+    # fixed-point iteration, all lanes at once (vectors; the scalar code for huge, tiny or
+    # non-finite values). The convergence test is on the max over lanes, as in the numpy code.
+    if not roots_lanes(q2, q1, q0, shift, base, sign, mu_all, mu_imag, r_all, r_imag, dist_before, dist_last,
+                       work[12:16], _ITERATIONS):
+        roots_scalar(q2, q1, q0, shift, base, sign, mu_all, mu_imag, r_all, r_imag, dist_before, dist_last,
+                     _ITERATIONS)
     delta3 = 0.0
     delta4 = 0.0
-    for iteration in range(_ITERATIONS):
-        for lane in range(lanes):
-            mu = mu_all[lane]
-            r = _csqrt((q2[lane] * mu + q1[lane]) * mu + q0[lane]) * (1.0 if lane % 2 == 0 else -1.0)
-            new = 1j * _csqrt(base[lane] - r) + shift[lane]
-            if iteration >= _ITERATIONS - 2:
-                d = cabs(new - mu)
-                if iteration == _ITERATIONS - 2:
-                    if d > delta3 or d != d:
-                        delta3 = d
-                elif d > delta4 or d != d:
-                    delta4 = d
-            mu_all[lane] = new
-            r_all[lane] = r
+    for lane in range(lanes):
+        d = dist_before[lane]
+        if d > delta3 or d != d:
+            delta3 = d
+        d = dist_last[lane]
+        if d > delta4 or d != d:
+            delta4 = d
     if not (delta4 <= 2e-15 or (delta4 <= 1e-13 and delta4 <= 1e-3 * delta3)):
         return False, 0.0
     min_rate = math.inf
@@ -140,8 +126,8 @@ def closed_form_into(coeffs, scales, blocks, tip_output, conservative, use_conse
         f5 = coeffs[beam, base_index + 5]
         f6 = coeffs[beam, base_index + 6]
         f7 = coeffs[beam, base_index + 7]
-        mu = mu_all[lane]
-        r = r_all[lane]
+        mu = complex(mu_all[lane], mu_imag[lane])
+        r = complex(r_all[lane], r_imag[lane])
         kl = mu * f2 + f3
         nb = -(mu * f4 + f5)
         nc = -(mu * f6 + f7)
@@ -406,4 +392,4 @@ def bank_advance(matrix, n_coeffs, scales, blocks, tip_output, undamped, w, dw, 
 refresh_stale_caches(__name__.rsplit(".", 1)[-1], cached_dispatchers(globals()),
                      [os.path.join(os.path.dirname(__file__), name)
                       for name in ("closed_form.py", "_exprel_kernel.py", "_harmonic_kernel.py", "_modal_kernel.py",
-                                   "_hypot_kernel.py")])
+                                   "_hypot_kernel.py", "_roots_kernel.py")])

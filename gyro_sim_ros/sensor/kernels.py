@@ -33,8 +33,8 @@ on the first sub-step, not with the package; ``cache=True`` compiles in the firs
 later ones load the machine code from ``__pycache__``. Numba's cache does not follow calls into
 other files: it is flushed at import when one of the files compiled in (sensor/_normal_kernel.py,
 physics/kernels.py, physics/closed_form.py, physics/_exprel_kernel.py, physics/_harmonic_kernel.py,
-physics/_modal_kernel.py, physics/_hypot_kernel.py, sensor/_kernel_layout.py) changed
-(``backend.refresh_stale_caches``).
+physics/_modal_kernel.py, physics/_hypot_kernel.py, physics/_roots_kernel.py, sensor/_kernel_layout.py)
+changed (``backend.refresh_stale_caches``).
 """
 
 from __future__ import annotations
@@ -979,6 +979,7 @@ SUBSTEP_DEPENDENCIES = [os.path.join(_HERE, "_normal_kernel.py"),
                         os.path.join(_HERE, "..", "physics", "_harmonic_kernel.py"),
                         os.path.join(_HERE, "..", "physics", "_modal_kernel.py"),
                         os.path.join(_HERE, "..", "physics", "_hypot_kernel.py"),
+                        os.path.join(_HERE, "..", "physics", "_roots_kernel.py"),
                         os.path.join(_HERE, "_kernel_layout.py")]
 #: Every file compiled into ``triad_substep``: the stale-cache dependencies of its callers' modules.
 TRIAD_SUBSTEP_SOURCES = [os.path.join(_HERE, "kernels.py"), *SUBSTEP_DEPENDENCIES]
