@@ -61,10 +61,10 @@ def hypot_lanes(x, y, out, lanes):
 
     Both arms of each ``if`` of :func:`hypot` are computed with the same operations and one
     is selected, so LLVM vectorizes the lane loops (two: a loop holding one long-latency
-    operation lets the lanes' vectors overlap). Returns the count of lanes outside that
-    common case (huge, tiny or non-finite: their ``out`` is garbage; the caller must then
-    take :func:`hypot`). Compile into an ``error_model="numpy"`` caller: with Python's error
-    model each division carries a zero test, which stops the vectorizer.
+    operation lets the lanes' vectors overlap). Lanes outside that common case (huge, tiny
+    or non-finite) are redone by :func:`hypot` (libm's scaling), so ``out`` is always
+    :func:`hypot`'s; returns their count. Compile into an ``error_model="numpy"`` caller:
+    with Python's error model each division carries a zero test, which stops the vectorizer.
     """
     irregular = 0
     for lane in range(lanes):
@@ -87,4 +87,12 @@ def hypot_lanes(x, y, out, lanes):
         t2 = (delta - 2.0 * (hi - lo)) * delta if close else (4.0 * delta - lo) * lo + delta * delta
         corrected = h - (t1 + t2) / (2.0 * h)
         out[lane] = hi + lo if lo <= hi * _EPS else corrected
+    if irregular:
+        for lane in range(lanes):
+            ax = abs(x[lane])
+            ay = abs(y[lane])
+            hi = ay if ax < ay else ax
+            lo = ax if ax < ay else ay
+            if not (hi <= _LARGE and (lo >= _TINY or lo == 0.0)):
+                out[lane] = hypot(x[lane], y[lane])
     return irregular

@@ -170,12 +170,24 @@ def closed_form_into(coeffs, scales, blocks, tip_output, conservative, use_conse
         inv_scaled = inv_norm / omega
         inverse_t[beam, i2, column] = z0 * inv_scaled
         inverse_t[beam, i3, column] = z1 * inv_scaled
-    for beam in range(count):
-        for o in range(2):
-            for column in range(half):
+    # tip_output @ vectors: a block's columns over its rows only when they are ascending (the
+    # other rows hold +0, and adding t * (+0), t finite, to a sum from 0j never changes it:
+    # the sum is never -0), so this is the full sum's bits
+    for column in range(half):
+        k = column // 2
+        i0, i1, i2, i3 = blocks[k, 0], blocks[k, 1], blocks[k, 2], blocks[k, 3]
+        ascending = i0 < i1 < i2 < i3
+        for beam in range(count):
+            for o in range(2):
                 acc = 0j
-                for i in range(size):
-                    acc += tip_output[o, i] * vectors[beam, i, column]
+                if ascending:
+                    acc += tip_output[o, i0] * vectors[beam, i0, column]
+                    acc += tip_output[o, i1] * vectors[beam, i1, column]
+                    acc += tip_output[o, i2] * vectors[beam, i2, column]
+                    acc += tip_output[o, i3] * vectors[beam, i3, column]
+                else:
+                    for i in range(size):
+                        acc += tip_output[o, i] * vectors[beam, i, column]
                 tip_vectors[beam, o, column] = acc
     return True, min_rate
 
