@@ -14,8 +14,7 @@ Callers take this module for the ``"numba"`` backend only (``backend.kernel_modu
 and numba, are imported on the first step, not with the package; ``cache=True`` compiles in
 the first process and later ones load the machine code from ``__pycache__`` (flushed when
 closed_form.py, _exprel_kernel.py, _harmonic_kernel.py, _modal_kernel.py, _hypot_kernel.py or
-_roots_kernel.py,
-compiled in, changes: ``backend.refresh_stale_caches``).
+_roots_kernel.py, compiled in, changes: ``backend.refresh_stale_caches``).
 """
 
 from __future__ import annotations
