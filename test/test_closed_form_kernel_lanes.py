@@ -144,3 +144,60 @@ def test_kernel_matches_numpy_on_a_triad_like_bank():
         for name in ("rates", "vectors", "inverse_t", "tip_vectors", "neg_inv_rates"):
             actual, expected = getattr(fast, name), getattr(slow, name)
             assert np.abs(actual - expected).max() <= TOL * np.abs(expected).max(), name
+
+
+def near(rng: np.random.Generator, n: int) -> np.ndarray:
+    """Factors 1 + k 2^-52 (|k| up to ~10^4, mostly small: both sides of the 1e-12 margin) and 5 % far ones."""
+    k = np.round(rng.standard_normal(n) * 10.0 ** rng.uniform(0, 3.5, n))
+    factor = 1.0 + k * 2.0 ** -52
+    far = rng.random(n) < 0.05
+    factor[far] = rng.uniform(0.0, 3.0, int(far.sum()))
+    return factor
+
+
+def test_modulus_decisions_are_the_moduli_comparisons():
+    """The branch choice and the two tests from squared moduli decide as the cabs comparisons do.
+
+    ``closed_form_into`` takes them from squares (no root) unless the two sides are within 1e-12
+    relative; arguments at the edge (ratios 1 + k ulps), far from it, tiny, huge, zero, NaN.
+    """
+    numba = pytest.importorskip("numba")
+    kernels = pytest.importorskip("gyro_sim_ros.physics.kernels")
+    from gyro_sim_ros.physics._hypot_kernel import cabs
+    from gyro_sim_ros.physics.closed_form import CONDITION_MAX, OSCILLATORY_MIN
+    first_branch, oscillatory, conditioned = kernels._first_branch, kernels._oscillatory, kernels._conditioned
+
+    @numba.njit
+    def disagreements(a, b, c, d, e, f):
+        bad = 0
+        for i in range(a.shape[0]):
+            if first_branch(a[i], b[i]) != (cabs(a[i]) >= cabs(b[i])):
+                bad += 1
+            if oscillatory(a[i]) != (a[i].imag >= OSCILLATORY_MIN * cabs(a[i])):
+                bad += 1
+            modulus = cabs(e[i])
+            exact = ((cabs(a[i]) + cabs(b[i])) * (cabs(c[i]) + cabs(d[i])) * (1.0 + modulus * modulus)
+                     < CONDITION_MAX * cabs(f[i]))
+            if conditioned(a[i], b[i], c[i], d[i], e[i], f[i]) != exact:
+                bad += 1
+        return bad
+
+    rng = np.random.default_rng(11)
+    n = 200_000
+    scale = 10.0 ** rng.choice([0.0, -3.0, 2.0, -40.0, 40.0, -200.0], n)
+    a = (rng.standard_normal(n) + 1j * rng.standard_normal(n)) * scale
+    turn = np.exp(1j * rng.uniform(0, 2 * np.pi, n))
+    b = a * turn * near(rng, n)                        # |b| = |a| (1 + k ulps): the branch edge
+    # Im(a) / |a| = OSCILLATORY_MIN (1 + k ulps): the oscillatory edge, on a quarter of them
+    edge = rng.random(n) < 0.25
+    angle = np.arcsin(OSCILLATORY_MIN * near(rng, n).clip(0, 10))
+    a[edge] = np.abs(a[edge]) * np.exp(1j * angle[edge])
+    c = (rng.standard_normal(n) + 1j * rng.standard_normal(n)) * 10.0 ** rng.uniform(-3, 1, n)
+    d = (rng.standard_normal(n) + 1j * rng.standard_normal(n)) * 10.0 ** rng.uniform(-3, 1, n)
+    e = rng.standard_normal(n) + 1j * (1.0 + rng.random(n))
+    ae, be, ce, de, ee = np.abs(a), np.abs(b), np.abs(c), np.abs(d), np.abs(e)
+    # |f| = (|a| + |b|)(|c| + |d|)(1 + |e|^2) / CONDITION_MAX (1 + k ulps): the condition edge
+    f = (ae + be) * (ce + de) * (1.0 + ee * ee) / CONDITION_MAX * near(rng, n) * np.exp(1j * rng.uniform(0, 6, n))
+    special = rng.random(n) < 0.01
+    a[special] = rng.choice([0.0, np.nan, np.inf, 1e-300, 1e300], int(special.sum()))
+    assert disagreements(a, b, c, d, e, f) == 0

@@ -42,6 +42,79 @@ from gyro_sim_ros.physics.closed_form import CONDITION_MAX, ITERATIONS_MIN, OSCI
 _ITERATIONS = ITERATIONS_MIN   # == ITERATIONS_MAX (checked by the caller)
 
 
+# ---------------------------------------------------------------- helpers of closed_form_into's tests
+# The branch choice and the oscillatory / condition tests compare moduli: decided from squared
+# moduli (a few roundings, no square root or division) when they are further apart than
+# _DECIDED relative (> 1e3 ulps; hypot is within 1 ulp), otherwise from the moduli themselves
+# exactly as before: the same decisions, hence the same bits.
+_DECIDED = 1e-12
+_SQUARED_LOW = 1e-70        # squared moduli kept in [_SQUARED_LOW, 1 / _SQUARED_LOW]: no under- or overflow
+_SQUARED_HIGH = 1e70
+
+
+@numba.njit(cache=True, inline="always")
+def _squared(z):
+    """|z|^2 to a few roundings (no square root)."""
+    return z.real * z.real + z.imag * z.imag
+
+
+@numba.njit(cache=True, inline="always")
+def _in_range(value):
+    """Tell whether a squared modulus is far from under- and overflow (False for NaN)."""
+    return _SQUARED_LOW <= value <= _SQUARED_HIGH
+
+
+@numba.njit(cache=True, inline="always")
+def _first_branch(plus, minus):
+    """cabs(plus) >= cabs(minus), the same decision."""
+    p2 = _squared(plus)
+    m2 = _squared(minus)
+    if _in_range(p2) and _in_range(m2):
+        if p2 > m2 * (1.0 + _DECIDED):
+            return True
+        if p2 < m2 * (1.0 - _DECIDED):
+            return False
+    return cabs(plus) >= cabs(minus)
+
+
+@numba.njit(cache=True, inline="always")
+def _oscillatory(mu):
+    """Im(mu) >= OSCILLATORY_MIN cabs(mu), the same decision."""
+    m2 = _squared(mu)
+    mi = mu.imag
+    if _in_range(m2):
+        if mi < 0.0:
+            return False
+        bound = (OSCILLATORY_MIN * OSCILLATORY_MIN) * m2
+        if mi * mi > bound * (1.0 + _DECIDED):
+            return True
+        if mi * mi < bound * (1.0 - _DECIDED):
+            return False
+    return mi >= OSCILLATORY_MIN * cabs(mu)
+
+
+@numba.njit(cache=True, inline="always")
+def _conditioned(x0, x1, z0, z1, mu, norm):
+    """(|x0| + |x1|)(|z0| + |z1|)(1 + |mu|^2) < CONDITION_MAX |norm| as the cabs compute it, the same decision.
+
+    (a + b)^2 lies in [a^2 + b^2, 2 (a^2 + b^2)]: the squared left side is bracketed without roots.
+    """
+    x2 = _squared(x0) + _squared(x1)
+    z2 = _squared(z0) + _squared(z1)
+    m2 = _squared(mu)
+    n2 = _squared(norm)
+    if _in_range(x2) and _in_range(z2) and _in_range(m2) and _in_range(n2):
+        low = x2 * z2 * ((1.0 + m2) * (1.0 + m2))
+        right = (CONDITION_MAX * CONDITION_MAX) * n2
+        if 4.0 * low * (1.0 + _DECIDED) < right:
+            return True
+        if low > right * (1.0 + _DECIDED):
+            return False
+    modulus = cabs(mu)
+    return ((cabs(x0) + cabs(x1)) * (cabs(z0) + cabs(z1)) * (1.0 + modulus * modulus)
+            < CONDITION_MAX * cabs(norm))
+
+
 @numba.njit(cache=True)
 def closed_form_operator(coeffs, scales, blocks, tip_output, conservative, use_conservative):
     """Half operator of a decoupled bank (``closed_form.closed_form_numpy``, lane by lane).
@@ -132,7 +205,7 @@ def closed_form_into(coeffs, scales, blocks, tip_output, conservative, use_conse
         nc = -(mu * f6 + f7)
         plus = r + kl
         minus = r - kl
-        if cabs(plus) >= cabs(minus):
+        if _first_branch(plus, minus):
             x0, x1, z0, z1 = nb, plus, nc, plus
         else:
             x0, x1, z0, z1 = minus, nc, minus, nb
@@ -140,13 +213,11 @@ def closed_form_into(coeffs, scales, blocks, tip_output, conservative, use_conse
         l0 = z0 * (mu + f0 + f2) + z1 * f6
         l1 = z0 * f4 + z1 * (mu + f0 - f2)
         norm = l0 * x0 + l1 * x1 + mu * (z0 * x0 + z1 * x1)
-        modulus = cabs(mu)
-        if not (mu.imag >= OSCILLATORY_MIN * modulus):
+        if not _oscillatory(mu):
             return False, 0.0
-        if not ((cabs(x0) + cabs(x1)) * (cabs(z0) + cabs(z1)) * (1.0 + modulus * modulus)
-                < CONDITION_MAX * cabs(norm)):
+        if not _conditioned(x0, x1, z0, z1, mu, norm):
             return False, 0.0
-        if use_conservative and conservative[beam] and abs(mu.real) < 1e-9 * modulus:
+        if use_conservative and conservative[beam] and abs(mu.real) < 1e-9 * cabs(mu):
             mu = complex(0.0, mu.imag)
         omega = complex(scales[k], 0.0)
         lam = mu * omega
