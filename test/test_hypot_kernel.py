@@ -80,3 +80,35 @@ def test_hypot_exact_cases():
     assert module.cabs(complex(0.0, -7.25e-9)) == 7.25e-9
     assert module.hypot(1.0, 1e-20) == 1.0                      # ay <= ax 2^-54: ax + ay
     assert math.isinf(module.hypot(np.inf, np.nan)) and math.isnan(module.hypot(np.nan, 1.0))
+
+
+def test_hypot_lanes_is_hypot_bit_for_bit():
+    """The branch-free lane form (the closed form's vector roots): hypot's bits, its irregular lanes counted."""
+    numba = pytest.importorskip("numba")
+    module = hypot_module_or_skip()
+    hypot_lanes, inline = module.hypot_lanes, module.hypot
+
+    @numba.njit(error_model="numpy")
+    def lanes_and_scalar(x, y, out):
+        irregular = hypot_lanes(x, y, out, x.shape[0])
+        bad = 0
+        for i in range(x.shape[0]):
+            value = inline(x[i], y[i])
+            if not (out[i] == value or (out[i] != out[i] and value != value)):
+                bad += 1
+        return irregular, bad
+
+    rng = np.random.default_rng(3)
+    x, y = _arguments(rng, 400_000, -60, 60, 30)
+    irregular, bad = lanes_and_scalar(x, y, np.empty_like(x))
+    assert (irregular, bad) == (0, 0)
+    special = np.array([0.0, -0.0, np.inf, np.nan, 5e-324, 2.0 ** -401, 2.0 ** -400, 2.0 ** 400, 2.0 ** 401, 1.0, -3.0])
+    sx, sy = np.meshgrid(special, special)
+    x = np.concatenate([sx.ravel(), _arguments(rng, 100_000, -1074, 1024, 80)[0]])
+    y = np.concatenate([sy.ravel(), _arguments(rng, 100_000, -1074, 1024, 80)[1]])
+    hi, lo = np.maximum(np.abs(x), np.abs(y)), np.minimum(np.abs(x), np.abs(y))
+    with np.errstate(invalid="ignore"):
+        common = (hi <= 2.0 ** 400) & ((lo >= 2.0 ** -400) | (lo == 0.0))
+    irregular, bad = lanes_and_scalar(x, y, np.empty_like(x))
+    assert bad == 0
+    assert irregular == int((~common).sum()) > 0
