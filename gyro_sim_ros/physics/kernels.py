@@ -149,25 +149,31 @@ def closed_form_into(coeffs, scales, blocks, tip_output, conservative, use_conse
     work = np.empty((16, padded))           # one allocation for the lanes' values (rows: see roots_lanes)
     q2, q1, q0, shift, base, sign = work[0], work[1], work[2], work[3], work[4], work[5]
     mu_all, mu_imag, r_all, r_imag, dist_before, dist_last = work[6], work[7], work[8], work[9], work[10], work[11]
-    for lane in range(padded):
-        source = lane % lanes                # padding lanes: copies of real ones
-        beam = source // half
-        k = (source % half) // 2
-        base_index = 8 * k
-        f0 = coeffs[beam, base_index]
-        f1 = coeffs[beam, base_index + 1]
-        f2 = coeffs[beam, base_index + 2]
-        f3 = coeffs[beam, base_index + 3]
-        f4 = coeffs[beam, base_index + 4]
-        f5 = coeffs[beam, base_index + 5]
-        f6 = coeffs[beam, base_index + 6]
-        f7 = coeffs[beam, base_index + 7]
-        q2[lane] = f2 * f2 + f4 * f6
-        q1[lane] = 2.0 * (f2 * f3) + f4 * f7 + f6 * f5
-        q0[lane] = f3 * f3 + f5 * f7
-        shift[lane] = -0.5 * f0
-        base[lane] = f1 - 0.25 * (f0 * f0)
-        sign[lane] = 1.0 if source % 2 == 0 else -1.0
+    lane = 0
+    for beam in range(count):                # lanes (beam, block k, branch e): no integer divisions
+        for k in range(n_blocks):
+            base_index = 8 * k
+            f0 = coeffs[beam, base_index]
+            f1 = coeffs[beam, base_index + 1]
+            f2 = coeffs[beam, base_index + 2]
+            f3 = coeffs[beam, base_index + 3]
+            f4 = coeffs[beam, base_index + 4]
+            f5 = coeffs[beam, base_index + 5]
+            f6 = coeffs[beam, base_index + 6]
+            f7 = coeffs[beam, base_index + 7]
+            for e in range(2):
+                q2[lane] = f2 * f2 + f4 * f6
+                q1[lane] = 2.0 * (f2 * f3) + f4 * f7 + f6 * f5
+                q0[lane] = f3 * f3 + f5 * f7
+                shift[lane] = -0.5 * f0
+                base[lane] = f1 - 0.25 * (f0 * f0)
+                sign[lane] = 1.0 if e == 0 else -1.0
+                lane += 1
+    source = 0
+    for lane in range(lanes, padded):        # padding lanes: copies of real ones
+        for row in range(6):
+            work[row, lane] = work[row, source]
+        source = source + 1 if source + 1 < lanes else 0
     # fixed-point iteration, all lanes at once (vectors; the scalar code for huge, tiny or
     # non-finite values). The convergence test is on the max over lanes, as in the numpy code.
     if not roots_lanes(q2, q1, q0, shift, base, sign, mu_all, mu_imag, r_all, r_imag, dist_before, dist_last,
@@ -186,9 +192,9 @@ def closed_form_into(coeffs, scales, blocks, tip_output, conservative, use_conse
     if not (delta4 <= 2e-15 or (delta4 <= 1e-13 and delta4 <= 1e-3 * delta3)):
         return False, 0.0
     min_rate = math.inf
-    for lane in range(lanes):
-        beam = lane // half
-        column = lane % half
+    beam = 0
+    column = 0
+    for lane in range(lanes):                # lane = beam half + column (counted: no division)
         k = column // 2
         base_index = 8 * k
         f0 = coeffs[beam, base_index]
@@ -240,6 +246,10 @@ def closed_form_into(coeffs, scales, blocks, tip_output, conservative, use_conse
         inv_scaled = inv_norm / omega
         inverse_t[beam, i2, column] = z0 * inv_scaled
         inverse_t[beam, i3, column] = z1 * inv_scaled
+        column += 1
+        if column == half:
+            column = 0
+            beam += 1
     # tip_output @ vectors: a block's columns over its rows only when they are ascending (the
     # other rows hold +0, and adding t * (+0), t finite, to a sum from 0j never changes it:
     # the sum is never -0), so this is the full sum's bits
