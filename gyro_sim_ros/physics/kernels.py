@@ -115,6 +115,15 @@ def _conditioned(x0, x1, z0, z1, mu, norm):
             < CONDITION_MAX * cabs(norm))
 
 
+@numba.njit(cache=True, inline="always")
+def _block_coefficients(coeffs, beam, k):
+    """Return the eight coefficients (``first_order.LinearMap``) of block k of a beam."""
+    base_index = 8 * k
+    return (coeffs[beam, base_index], coeffs[beam, base_index + 1], coeffs[beam, base_index + 2],
+            coeffs[beam, base_index + 3], coeffs[beam, base_index + 4], coeffs[beam, base_index + 5],
+            coeffs[beam, base_index + 6], coeffs[beam, base_index + 7])
+
+
 @numba.njit(cache=True)
 def closed_form_operator(coeffs, scales, blocks, tip_output, conservative, use_conservative):
     """Half operator of a decoupled bank (``closed_form.closed_form_numpy``, lane by lane).
@@ -152,15 +161,7 @@ def closed_form_into(coeffs, scales, blocks, tip_output, conservative, use_conse
     lane = 0
     for beam in range(count):                # lanes (beam, block k, branch e): no integer divisions
         for k in range(n_blocks):
-            base_index = 8 * k
-            f0 = coeffs[beam, base_index]
-            f1 = coeffs[beam, base_index + 1]
-            f2 = coeffs[beam, base_index + 2]
-            f3 = coeffs[beam, base_index + 3]
-            f4 = coeffs[beam, base_index + 4]
-            f5 = coeffs[beam, base_index + 5]
-            f6 = coeffs[beam, base_index + 6]
-            f7 = coeffs[beam, base_index + 7]
+            f0, f1, f2, f3, f4, f5, f6, f7 = _block_coefficients(coeffs, beam, k)
             for e in range(2):
                 q2[lane] = f2 * f2 + f4 * f6
                 q1[lane] = 2.0 * (f2 * f3) + f4 * f7 + f6 * f5
@@ -196,14 +197,7 @@ def closed_form_into(coeffs, scales, blocks, tip_output, conservative, use_conse
     column = 0
     for lane in range(lanes):                # lane = beam half + column (counted: no division)
         k = column // 2
-        base_index = 8 * k
-        f0 = coeffs[beam, base_index]
-        f2 = coeffs[beam, base_index + 2]
-        f3 = coeffs[beam, base_index + 3]
-        f4 = coeffs[beam, base_index + 4]
-        f5 = coeffs[beam, base_index + 5]
-        f6 = coeffs[beam, base_index + 6]
-        f7 = coeffs[beam, base_index + 7]
+        f0, _, f2, f3, f4, f5, f6, f7 = _block_coefficients(coeffs, beam, k)
         mu = complex(mu_all[lane], mu_imag[lane])
         r = complex(r_all[lane], r_imag[lane])
         kl = mu * f2 + f3
