@@ -115,7 +115,7 @@ def _loop_operator(n, arena_f, arena_c, arena_i, out):
     min_rate = 0.0
     for _ in range(n):
         _, min_rate = physics_kernels.closed_form_into(out[:, :n_coeffs], scales, blocks, tip_output, conservative,
-                                                       False, packed)
+                                                       False, packed, False)
     info[1] = min_rate
 
 

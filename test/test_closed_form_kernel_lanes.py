@@ -49,8 +49,8 @@ def both_roots(rows: np.ndarray):
     padded = rows.shape[1]
     fast, slow = np.full((6, padded), 7.0), np.full((6, padded), -7.0)
     inputs = [np.ascontiguousarray(row) for row in rows]
-    ok = module.roots_lanes(*inputs, *fast, np.empty((4, padded)), ITERATIONS_MIN)
-    module.roots_scalar(*inputs, *slow, ITERATIONS_MIN)
+    ok = module.roots_lanes(*inputs, *fast, np.empty((4, padded)), ITERATIONS_MIN, False)
+    module.roots_scalar(*inputs, *slow, ITERATIONS_MIN, False)
     return ok, fast, slow
 
 
@@ -201,3 +201,59 @@ def test_modulus_decisions_are_the_moduli_comparisons():
     special = rng.random(n) < 0.01
     a[special] = rng.choice([0.0, np.nan, np.inf, 1e-300, 1e300], int(special.sum()))
     assert disagreements(a, b, c, d, e, f) == 0
+
+
+def _kernel_operator(linear, coeffs, packed, warm):
+    """``kernels.closed_form_into`` of ``coeffs`` into ``packed`` (warm: from the operator it holds)."""
+    from gyro_sim_ros.physics import kernels
+    conservative = np.zeros(coeffs.shape[0], dtype=bool)
+    return kernels.closed_form_into(np.ascontiguousarray(coeffs), linear.scales, linear.blocks, linear.tip_output,
+                                    conservative, False, packed, warm)
+
+
+@pytest.mark.parametrize("rate_hz", [3.0, 100.0])
+def test_warm_start_from_the_previous_step_gives_the_cold_operator(rate_hz):
+    """Rates changing every 1 ms input: the roots started from the last step's = the cold start's, bit for bit.
+
+    The fixed point contracts by ~omega1 / omega (~1e-5): from the previous step's roots (1e-7
+    away) its three warm iterations land on the same floating-point fixed point as the five
+    from the uncoupled guess.
+    """
+    roots_module_or_skip()
+    form = FirstOrderForm(BeamModel.build(TABLE3.replace(i33_m4=1.06 * TABLE3.i33_m4), 2,
+                                          damping=ModalDamping.uniform(1000)))
+    linear = form.linear
+    shape = (3, 2 * linear.size + 4, linear.size // 2)
+    streamed, cold = np.zeros(shape, dtype=complex), np.zeros(shape, dtype=complex)
+    zeros2 = np.zeros((3, 2))
+    for i in range(300):
+        t = i * 1e-3
+        phase = 2 * np.pi * rate_hz * t + np.array([[0.0], [2.0], [4.0]]) + np.arange(3)
+        w = 0.8 * np.sin(phase)
+        dw = 0.8 * 2 * np.pi * rate_hz * np.cos(phase)
+        coeffs = step_features(w, dw, zeros2, np.zeros_like(w), zeros2) @ linear.matrix[:, :linear.n_coeffs]
+        ok_warm, rate_warm = _kernel_operator(linear, coeffs, streamed, i > 0)
+        ok_cold, rate_cold = _kernel_operator(linear, coeffs, cold, False)
+        assert ok_warm and ok_cold
+        assert streamed.tobytes() == cold.tobytes() and rate_warm == rate_cold, i
+
+
+def test_a_warm_start_far_from_the_roots_falls_back_to_the_cold_start():
+    """A stale or garbage previous operator (other rates, NaN) cannot change the result: the cold start follows."""
+    roots_module_or_skip()
+    form = FirstOrderForm(BeamModel.build(TABLE3.replace(i33_m4=1.06 * TABLE3.i33_m4), 2,
+                                          damping=ModalDamping.uniform(1000)))
+    linear = form.linear
+    shape = (3, 2 * linear.size + 4, linear.size // 2)
+    zeros2 = np.zeros((3, 2))
+    w = np.array([[10.0, -4.0, 2.0], [3.0, -20.0, 5.0], [0.1, 2.0, -7.0]])
+    coeffs = step_features(w, np.zeros_like(w), zeros2, np.zeros_like(w), zeros2) @ linear.matrix[:, :linear.n_coeffs]
+    cold = np.zeros(shape, dtype=complex)
+    assert _kernel_operator(linear, coeffs, cold, False)[0]
+    for start in (np.nan, 0.0, 1e3 + 5e2j, -2.0):
+        packed = np.full(shape, start, dtype=complex)
+        ok, _ = _kernel_operator(linear, coeffs, packed, True)
+        assert ok
+        rates = packed[:, 2 * linear.size + 2]
+        expected = cold[:, 2 * linear.size + 2]
+        assert np.abs(rates - expected).max() <= TOL * np.abs(expected).max(), start

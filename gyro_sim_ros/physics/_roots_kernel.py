@@ -74,24 +74,27 @@ def csqrt_lanes(x, y, re, im, lanes):
 
 @numba.njit(cache=True, error_model="numpy")
 def roots_lanes(q2, q1, q0, shift, base, sign, mu_re, mu_im, r_re, r_im, dist_before, dist_last, scratch,
-                iterations):
+                iterations, warm):
     """Run the fixed-point iteration of ``kernels.closed_form_into`` over all lanes, vectorized.
 
     Lane arrays (L,): ``q2, q1, q0`` of q(mu), ``shift`` = -dbar / 2, ``base``, ``sign``
-    (the branch e = +-1); writes the roots (``mu_re``, ``mu_im``), the last e sqrt(q(mu))
+    (the branch e = +-1); ``warm``: start from the roots in (``mu_re``, ``mu_im``), else from
+    -dbar / 2 + i sqrt(base); writes the roots (``mu_re``, ``mu_im``), the last e sqrt(q(mu))
     (``r_re``, ``r_im``) and |new - old| of the last two iterations (``dist_before``,
     ``dist_last``); ``scratch`` 4 rows (L,). Returns False when a lane left the common case
     (the outputs are then garbage: use :func:`roots_scalar`).
     """
     lanes = q2.shape[0]
     xr, xi, sr, si = scratch[0], scratch[1], scratch[2], scratch[3]
-    for lane in range(lanes):
-        xr[lane] = base[lane]
-        xi[lane] = 0.0
-    irregular = csqrt_lanes(xr, xi, sr, si, lanes)
-    for lane in range(lanes):                      # 1j * s + shift
-        mu_re[lane] = (0.0 * sr[lane] - 1.0 * si[lane]) + shift[lane]
-        mu_im[lane] = (0.0 * si[lane] + 1.0 * sr[lane]) + 0.0
+    irregular = 0
+    if not warm:
+        for lane in range(lanes):
+            xr[lane] = base[lane]
+            xi[lane] = 0.0
+        irregular = csqrt_lanes(xr, xi, sr, si, lanes)
+        for lane in range(lanes):                  # 1j * s + shift
+            mu_re[lane] = (0.0 * sr[lane] - 1.0 * si[lane]) + shift[lane]
+            mu_im[lane] = (0.0 * si[lane] + 1.0 * sr[lane]) + 0.0
     for iteration in range(iterations):
         for lane in range(lanes):                  # (q2 mu + q1) mu + q0
             mr = mu_re[lane]
@@ -125,13 +128,15 @@ def roots_lanes(q2, q1, q0, shift, base, sign, mu_re, mu_im, r_re, r_im, dist_be
 
 
 @numba.njit(cache=True)
-def roots_scalar(q2, q1, q0, shift, base, sign, mu_re, mu_im, r_re, r_im, dist_before, dist_last, iterations):
+def roots_scalar(q2, q1, q0, shift, base, sign, mu_re, mu_im, r_re, r_im, dist_before, dist_last, iterations,
+                 warm):
     """:func:`roots_lanes` lane by lane in complex arithmetic (any argument; the reference)."""
     lanes = q2.shape[0]
     for lane in range(lanes):
-        mu = 1j * csqrt(complex(base[lane], 0.0)) + complex(shift[lane], 0.0)
-        mu_re[lane] = mu.real
-        mu_im[lane] = mu.imag
+        if not warm:
+            mu = 1j * csqrt(complex(base[lane], 0.0)) + complex(shift[lane], 0.0)
+            mu_re[lane] = mu.real
+            mu_im[lane] = mu.imag
     for iteration in range(iterations):
         for lane in range(lanes):
             mu = complex(mu_re[lane], mu_im[lane])

@@ -40,6 +40,7 @@ from gyro_sim_ros.physics.backend import cached_dispatchers, refresh_stale_cache
 from gyro_sim_ros.physics.closed_form import CONDITION_MAX, ITERATIONS_MIN, OSCILLATORY_MIN
 
 _ITERATIONS = ITERATIONS_MIN   # == ITERATIONS_MAX (checked by the caller)
+_WARM_ITERATIONS = 3           # from the previous step's roots (closed_form_into)
 
 
 # ---------------------------------------------------------------- helpers of closed_form_into's tests
@@ -136,26 +137,77 @@ def closed_form_operator(coeffs, scales, blocks, tip_output, conservative, use_c
     ok False means: use the eigen-decomposition (packed then undefined).
     """
     packed = np.empty((coeffs.shape[0], 2 * tip_output.shape[1] + 4, 2 * blocks.shape[0]), dtype=np.complex128)
-    ok, min_rate = closed_form_into(coeffs, scales, blocks, tip_output, conservative, use_conservative, packed)
+    ok, min_rate = closed_form_into(coeffs, scales, blocks, tip_output, conservative, use_conservative, packed,
+                                    False)
     return ok, min_rate, packed
 
 
 @numba.njit(cache=True)
-def closed_form_into(coeffs, scales, blocks, tip_output, conservative, use_conservative, packed):
-    """:func:`closed_form_operator` into ``packed`` (B, 2 s + 4, m), overwritten: (ok, min |rate|)."""
+def _converged_roots(work, lanes, iterations, warm):
+    """Run the fixed point on the lanes of ``work`` (rows as ``closed_form_into``); tell whether it converged.
+
+    All lanes at once (vectors; the scalar code for huge, tiny or non-finite values). The
+    convergence test is on the max over lanes of the last two iterations' steps, as in the
+    numpy code.
+    """
+    q2, q1, q0, shift, base, sign = work[0], work[1], work[2], work[3], work[4], work[5]
+    mu_all, mu_imag, r_all, r_imag, dist_before, dist_last = work[6], work[7], work[8], work[9], work[10], work[11]
+    if warm:
+        start_re = work[6].copy()
+        start_im = work[7].copy()
+    if not roots_lanes(q2, q1, q0, shift, base, sign, mu_all, mu_imag, r_all, r_imag, dist_before, dist_last,
+                       work[12:16], iterations, warm):
+        if warm:                             # the scalar path from the same start
+            work[6] = start_re
+            work[7] = start_im
+        roots_scalar(q2, q1, q0, shift, base, sign, mu_all, mu_imag, r_all, r_imag, dist_before, dist_last,
+                     iterations, warm)
+    delta3 = 0.0
+    delta4 = 0.0
+    for lane in range(lanes):
+        d = dist_before[lane]
+        if d > delta3 or d != d:
+            delta3 = d
+        d = dist_last[lane]
+        if d > delta4 or d != d:
+            delta4 = d
+    return delta4 <= 2e-15 or (delta4 <= 1e-13 and delta4 <= 1e-3 * delta3)
+
+
+@numba.njit(cache=True)
+def closed_form_into(coeffs, scales, blocks, tip_output, conservative, use_conservative, packed, warm):
+    """:func:`closed_form_operator` into ``packed`` (B, 2 s + 4, m), overwritten: (ok, min |rate|).
+
+    ``warm``: ``packed`` holds the operator of the previous step of the same bank (the streaming
+    path: rates that change a little from step to step); the fixed point then starts from its
+    roots, lambda / omega_k, for :data:`_WARM_ITERATIONS` iterations instead of
+    :data:`_ITERATIONS` from the uncoupled guess (same convergence test; when it fails, the
+    cold start follows). The contraction is ~omega1 / omega (~1e-5), so a start 1e-7 away (1 kHz
+    input) is at rounding after two iterations: the third reproduces the cold start's roots,
+    to the bit in the trials of test_closed_form_kernel_lanes.py, else within its test's
+    rounding.
+    """
     count = coeffs.shape[0]
     n_blocks = blocks.shape[0]
     half = 2 * n_blocks
     size = tip_output.shape[1]
     lanes = count * half
+    padded = -(-lanes // LANE_BLOCK) * LANE_BLOCK
+    work = np.empty((16, padded))           # one allocation for the lanes' values (rows: see roots_lanes)
+    if warm:                                # the previous roots, before packed is cleared
+        lane = 0
+        for beam in range(count):
+            for column in range(half):
+                mu = packed[beam, 2 * size + 2, column] / scales[column // 2]
+                work[6, lane] = mu.real
+                work[7, lane] = mu.imag
+                lane += 1
     packed[...] = 0j
     vectors = packed[:, :size]
     inverse_t = packed[:, size:2 * size]
     tip_vectors = packed[:, 2 * size:2 * size + 2]
     rates = packed[:, 2 * size + 2]
     neg_inv_rates = packed[:, 2 * size + 3]
-    padded = -(-lanes // LANE_BLOCK) * LANE_BLOCK
-    work = np.empty((16, padded))           # one allocation for the lanes' values (rows: see roots_lanes)
     q2, q1, q0, shift, base, sign = work[0], work[1], work[2], work[3], work[4], work[5]
     mu_all, mu_imag, r_all, r_imag, dist_before, dist_last = work[6], work[7], work[8], work[9], work[10], work[11]
     lane = 0
@@ -172,26 +224,12 @@ def closed_form_into(coeffs, scales, blocks, tip_output, conservative, use_conse
                 lane += 1
     source = 0
     for lane in range(lanes, padded):        # padding lanes: copies of real ones
-        for row in range(6):
+        for row in range(8):
             work[row, lane] = work[row, source]
         source = source + 1 if source + 1 < lanes else 0
-    # fixed-point iteration, all lanes at once (vectors; the scalar code for huge, tiny or
-    # non-finite values). The convergence test is on the max over lanes, as in the numpy code.
-    if not roots_lanes(q2, q1, q0, shift, base, sign, mu_all, mu_imag, r_all, r_imag, dist_before, dist_last,
-                       work[12:16], _ITERATIONS):
-        roots_scalar(q2, q1, q0, shift, base, sign, mu_all, mu_imag, r_all, r_imag, dist_before, dist_last,
-                     _ITERATIONS)
-    delta3 = 0.0
-    delta4 = 0.0
-    for lane in range(lanes):
-        d = dist_before[lane]
-        if d > delta3 or d != d:
-            delta3 = d
-        d = dist_last[lane]
-        if d > delta4 or d != d:
-            delta4 = d
-    if not (delta4 <= 2e-15 or (delta4 <= 1e-13 and delta4 <= 1e-3 * delta3)):
-        return False, 0.0
+    if not (warm and _converged_roots(work, lanes, _WARM_ITERATIONS, True)):
+        if not _converged_roots(work, lanes, _ITERATIONS, False):
+            return False, 0.0
     min_rate = math.inf
     beam = 0
     column = 0
@@ -444,6 +482,7 @@ def bank_advance(matrix, n_coeffs, scales, blocks, tip_output, undamped, w, dw, 
                     if not _same_bits(key[b, 6 + j], spring[b, j]):
                         hit = False
         if not hit:
+            warm = mode == OP_CACHED and info[0] != 0.0       # packed: this bank's previous operator
             info[0] = 0.0
             for b in range(count):
                 for j in range(2):
@@ -457,7 +496,7 @@ def bank_advance(matrix, n_coeffs, scales, blocks, tip_output, undamped, w, dw, 
                         conservative[b] = True
                         use_conservative = True
             ok, min_rate = closed_form_into(out[:, :n_coeffs], scales, blocks, tip_output, conservative,
-                                            use_conservative, packed)
+                                            use_conservative, packed, warm)
             if not ok:
                 return BANK_NO_CLOSED_FORM
             info[0] = 1.0
