@@ -209,7 +209,7 @@ def closed_form_into(coeffs, scales, blocks, tip_output, conservative, use_conse
     rates = packed[:, 2 * size + 2]
     neg_inv_rates = packed[:, 2 * size + 3]
     q2, q1, q0, shift, base, sign = work[0], work[1], work[2], work[3], work[4], work[5]
-    mu_all, mu_imag, r_all, r_imag, dist_before, dist_last = work[6], work[7], work[8], work[9], work[10], work[11]
+    mu_all, mu_imag, r_all, r_imag = work[6], work[7], work[8], work[9]
     lane = 0
     for beam in range(count):                # lanes (beam, block k, branch e): no integer divisions
         for k in range(n_blocks):
