@@ -404,30 +404,14 @@ def linear_map(w, dw, tip, specific, amplitude, matrix, out):
     """
     count = w.shape[0]
     width = matrix.shape[1]
-    phi = np.empty(19)
     for b in range(count):
         w0 = w[b, 0]
         w1 = w[b, 1]
         w2 = w[b, 2]
-        phi[0] = 1.0
-        phi[1] = w0
-        phi[2] = w1
-        phi[3] = w2
-        phi[4] = dw[b, 0]
-        phi[5] = dw[b, 1]
-        phi[6] = dw[b, 2]
-        phi[7] = w0 * w0                    # _SQ_LEFT * _SQ_RIGHT
-        phi[8] = w1 * w1
-        phi[9] = w2 * w2
-        phi[10] = w1 * w2
-        phi[11] = w0 * w1
-        phi[12] = w0 * w2
-        phi[13] = tip[b, 0]
-        phi[14] = tip[b, 1]
-        phi[15] = specific[b, 1]
-        phi[16] = specific[b, 2]
-        phi[17] = amplitude[b, 0]
-        phi[18] = amplitude[b, 1]
+        # the features as a tuple: in registers / on the stack, no array to allocate
+        phi = (1.0, w0, w1, w2, dw[b, 0], dw[b, 1], dw[b, 2],
+               w0 * w0, w1 * w1, w2 * w2, w1 * w2, w0 * w1, w0 * w2,       # _SQ_LEFT * _SQ_RIGHT
+               tip[b, 0], tip[b, 1], specific[b, 1], specific[b, 2], amplitude[b, 0], amplitude[b, 1])
         for m in range(width):
             acc = 0.0
             for f in range(19):

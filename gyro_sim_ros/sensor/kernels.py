@@ -565,23 +565,22 @@ def _drive_loop(params, h, z_drive, drive, run, flags):
     two_pi = 2.0 * math.pi
     closed = params[P_CLOSED] != 0.0
     setpoint = params[P_SETPOINT]
-    amps = np.empty(count)
-    for i in range(count):
+    regulate = closed and h > 0
+    agc_ki = params[P_AGC_KI]
+    agc_kp = params[P_AGC_KP]
+    pll_ki = params[P_PLL_KI]
+    pll_kp = params[P_PLL_KP]
+    u_max = params[P_U_MAX]
+    force_nominal = params[P_FORCE_NOMINAL]
+    omega_nominal = params[P_OMEGA_NOMINAL]
+    pull = params[P_PULL]
+    usable_level = 0.01 * setpoint
+    ready_count = params[P_READY_COUNT]
+    for i in range(count):                    # the beams are independent: one pass, no amplitude array
         zd = z_drive[i]
-        amps[i] = cabs(zd)
+        a = cabs(zd)
         drive[D_PHASE, i] = (math.atan2(zd.imag, zd.real) + half_pi + pi) % two_pi - pi
-    if closed and h > 0:
-        agc_ki = params[P_AGC_KI]
-        agc_kp = params[P_AGC_KP]
-        pll_ki = params[P_PLL_KI]
-        pll_kp = params[P_PLL_KP]
-        u_max = params[P_U_MAX]
-        force_nominal = params[P_FORCE_NOMINAL]
-        omega_nominal = params[P_OMEGA_NOMINAL]
-        pull = params[P_PULL]
-        usable_level = 0.01 * setpoint
-        for i in range(count):
-            a = amps[i]
+        if regulate:
             # AGC: relative force u = F / F_nominal, PI with anti-windup (clamping)
             error = (setpoint - a) / setpoint
             integral = drive[D_AGC, i] + agc_ki * error * h
@@ -596,9 +595,6 @@ def _drive_loop(params, h, z_drive, drive, run, flags):
             drive[D_PLL, i] = p
             q = pll_kp * e + p
             drive[D_OMEGA, i] = omega_nominal + (-pull if q < -pull else (pull if q > pull else q))
-    ready_count = params[P_READY_COUNT]
-    for i in range(count):
-        a = amps[i]
         if closed:
             ok = (abs(a / setpoint - 1.0) < params[P_TOL_A]) and (abs(drive[D_PHASE, i]) < params[P_TOL_P])
         else:
@@ -762,6 +758,18 @@ def _chain_substep(params, matrix, scales, blocks, tip_output, sos_sense, sos_dr
 
 
 @numba.njit(cache=True)
+def _lever_matrix(w0, w1, w2, d0, d1, d2):
+    """Return [w]x [w]x + [dw]x (3, 3), the product as numpy's 3 x 3 gemm (an fma chain over k)."""
+    cw = np.array([[0.0, -w2, w1], [w2, 0.0, -w0], [-w1, w0, 0.0]])
+    cdw = np.array([[0.0, -d2, d1], [d2, 0.0, -d0], [-d1, d0, 0.0]])
+    m = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            m[i, j] = _fma(cw[i, 2], cw[2, j], _fma(cw[i, 1], cw[1, j], cw[i, 0] * cw[0, j])) + cdw[i, j]
+    return m
+
+
+@numba.njit(cache=True)
 def beam_inputs(velocity, acceleration, angular_velocity, angular_acceleration, gravity, rotations_t, lever,
                 inputs):
     """Write ``GyroTriad.beam_inputs`` of a ``BaseMotion``'s vectors into ``inputs`` (3, B, 3).
@@ -778,44 +786,33 @@ def beam_inputs(velocity, acceleration, angular_velocity, angular_acceleration, 
     s1 = acceleration[1] + (w2 * v0 - w0 * v2) - gravity[1]
     s2 = acceleration[2] + (w0 * v1 - w1 * v0) - gravity[2]
     count = rotations_t.shape[0]
-    root = np.empty((count, 3))
-    if lever.shape[0]:
-        # f + lever @ ([w]x [w]x + [dw]x)^T, the products as numpy's 3 x 3 gemm (fma chain over k)
-        cw = np.array([[0.0, -w2, w1], [w2, 0.0, -w0], [-w1, w0, 0.0]])
-        cdw = np.array([[0.0, -d2, d1], [d2, 0.0, -d0], [-d1, d0, 0.0]])
-        m = np.empty((3, 3))
-        for i in range(3):
-            for j in range(3):
-                m[i, j] = _fma(cw[i, 2], cw[2, j], _fma(cw[i, 1], cw[1, j], cw[i, 0] * cw[0, j])) + cdw[i, j]
-        s = np.array([s0, s1, s2])
-        for b in range(count):
-            for j in range(3):      # (lever @ m.T)[b, j] = sum_i lever[b, i] m[j, i]
-                p = _fma(lever[b, 2], m[j, 2], _fma(lever[b, 1], m[j, 1], lever[b, 0] * m[j, 0]))
-                root[b, j] = s[j] + p
-    else:
-        for b in range(count):
-            root[b, 0] = s0
-            root[b, 1] = s1
-            root[b, 2] = s2
+    with_lever = lever.shape[0] != 0
+    m = _lever_matrix(w0, w1, w2, d0, d1, d2) if with_lever else lever       # (0, 3): not read
     for b in range(count):
+        f0, f1, f2 = s0, s1, s2
+        if with_lever:
+            # f + lever @ ([w]x [w]x + [dw]x)^T; (lever @ m.T)[b, j] = sum_i lever[b, i] m[j, i]
+            f0 = s0 + _fma(lever[b, 2], m[0, 2], _fma(lever[b, 1], m[0, 1], lever[b, 0] * m[0, 0]))
+            f1 = s1 + _fma(lever[b, 2], m[1, 2], _fma(lever[b, 1], m[1, 1], lever[b, 0] * m[1, 0]))
+            f2 = s2 + _fma(lever[b, 2], m[2, 2], _fma(lever[b, 1], m[2, 1], lever[b, 0] * m[2, 0]))
         for i in range(3):
             r0 = rotations_t[b, i, 0]
             r1 = rotations_t[b, i, 1]
             r2 = rotations_t[b, i, 2]
             inputs[0, b, i] = _dot3(r0, r1, r2, w0, w1, w2)
             inputs[1, b, i] = _dot3(r0, r1, r2, d0, d1, d2)
-            inputs[2, b, i] = _dot3(r0, r1, r2, root[b, 0], root[b, 1], root[b, 2])
+            inputs[2, b, i] = _dot3(r0, r1, r2, f0, f1, f2)
 
 
 @numba.njit(cache=True)
 def _readings(tparams, n_odr, stamps, rows_f, rows_c, rows_b, true_rate, bias, bias_draws, large_prev,
-              fout, bout, extra, incr):
+              fout, bout, extra, row0, incr):
     """Make the readings of the ``n_odr`` instants (``GyroTriad._readings_of``, same operations).
 
     Calibrated rate, in-phase and quadrature, the bias terms (``BiasModel.next``, state
     ``bias`` (3, 3) = turn-on, GM, walk, updated in place; draws (R, 2, 3) flat), clipping,
     flags, the large-deflection warning state ``large_prev`` (in place), counts (``incr``, C_*
-    entries). Returns the S_* bits.
+    entries). Row r goes to row ``row0`` + r of ``fout``, ``bout``, ``extra``. Returns the S_* bits.
     """
     rotation = complex(tparams[T_ROT_RE], tparams[T_ROT_IM])
     sf = tparams[T_SF]
@@ -830,15 +827,16 @@ def _readings(tparams, n_odr, stamps, rows_f, rows_c, rows_b, true_rate, bias, b
     result = 0
     incr[:] = 0
     for r in range(n_odr):
-        extra[r, X_STAMP] = stamps[r]
+        o = row0 + r
+        extra[o, X_STAMP] = stamps[r]
         any_large = False
         new_large = False
         for b in range(count):
             z = _cmul(rows_c[r, b], rotation)
             real = z.real
             rate = (real - zro) / sf
-            fout[r, O_IN_PHASE, b] = real / sf
-            fout[r, O_QUADRATURE, b] = z.imag / sf
+            fout[o, O_IN_PHASE, b] = real / sf
+            fout[o, O_QUADRATURE, b] = z.imag / sf
             if active:
                 at = 6 * r + b
                 bias[BIAS_GM, b] = phi * bias[BIAS_GM, b] + gm_scale * bias_draws[at]
@@ -850,17 +848,17 @@ def _readings(tparams, n_odr, stamps, rows_f, rows_c, rows_b, true_rate, bias, b
                 rate = limit
             elif rate < -limit:
                 rate = -limit
-            fout[r, O_RATE, b] = rate
-            fout[r, O_TRUE_RATE, b] = true_rate[b]
-            fout[r, O_DRIVE_AMP, b] = rows_f[r, RF_DRIVE_AMP, b]
-            fout[r, O_SENSE_AMP, b] = rows_f[r, RF_SENSE_AMP, b]
+            fout[o, O_RATE, b] = rate
+            fout[o, O_TRUE_RATE, b] = true_rate[b]
+            fout[o, O_DRIVE_AMP, b] = rows_f[r, RF_DRIVE_AMP, b]
+            fout[o, O_SENSE_AMP, b] = rows_f[r, RF_SENSE_AMP, b]
             defl = rows_f[r, RF_DEFL, b]
-            extra[r, X_DEFL + b] = defl
+            extra[o, X_DEFL + b] = defl
             large = defl > defl_limit
             ready = rows_b[r, RB_READY, b]
-            bout[r, B_READY, b] = ready
-            bout[r, B_SATURATED, b] = saturated
-            bout[r, B_LARGE, b] = large
+            bout[o, B_READY, b] = ready
+            bout[o, B_SATURATED, b] = saturated
+            bout[o, B_LARGE, b] = large
             if large:
                 any_large = True
                 if not large_prev[b]:
@@ -877,12 +875,12 @@ def _readings(tparams, n_odr, stamps, rows_f, rows_c, rows_b, true_rate, bias, b
             if not ready:
                 incr[C_NOT_READY] += 1
                 result |= S_COUNTS
-        extra[r, X_WARN] = 0.0
+        extra[o, X_WARN] = 0.0
         if any_large and new_large:
-            extra[r, X_WARN] = 1.0
+            extra[o, X_WARN] = 1.0
             result |= S_WARN
         for b in range(count):
-            large_prev[b] = bout[r, B_LARGE, b]
+            large_prev[b] = bout[o, B_LARGE, b]
     return result
 
 
@@ -964,8 +962,7 @@ def triad_substep_views(views, flags, spring, inputs, end_s, start_s, raw_index,
     if tparams[T_BIAS_ACTIVE] != 0.0 and bias_bitgen[G_NEXT_UINT64] != 0:
         standard_normal_into(bias_bitgen, bias_draws[:6 * n_odr])
     return result + _readings(tparams, n_odr, stamps, rows_f, rows_c, rows_b, angular_velocity, bias, bias_draws,
-                              large_prev, fout[row0:row0 + n_odr], bout[row0:row0 + n_odr],
-                              extra[row0:row0 + n_odr], incr)
+                              large_prev, fout, bout, extra, row0, incr)
 
 
 # numba's cache does not follow the code and constants compiled in from other files
