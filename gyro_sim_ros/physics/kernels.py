@@ -408,14 +408,43 @@ def linear_map(w, dw, tip, specific, amplitude, matrix, out):
         w0 = w[b, 0]
         w1 = w[b, 1]
         w2 = w[b, 2]
-        # the features as a tuple: in registers / on the stack, no array to allocate
-        phi = (1.0, w0, w1, w2, dw[b, 0], dw[b, 1], dw[b, 2],
-               w0 * w0, w1 * w1, w2 * w2, w1 * w2, w0 * w1, w0 * w2,       # _SQ_LEFT * _SQ_RIGHT
-               tip[b, 0], tip[b, 1], specific[b, 1], specific[b, 2], amplitude[b, 0], amplitude[b, 1])
+        dw0 = dw[b, 0]
+        dw1 = dw[b, 1]
+        dw2 = dw[b, 2]
+        ww00 = w0 * w0                      # _SQ_LEFT * _SQ_RIGHT
+        ww11 = w1 * w1
+        ww22 = w2 * w2
+        ww12 = w1 * w2
+        ww01 = w0 * w1
+        ww02 = w0 * w2
+        tip0 = tip[b, 0]
+        tip1 = tip[b, 1]
+        f1 = specific[b, 1]
+        f2 = specific[b, 2]
+        a0 = amplitude[b, 0]
+        a1 = amplitude[b, 1]
         for m in range(width):
+            # the 19 features in order from 0.0 (features in registers: no phi array per call)
             acc = 0.0
-            for f in range(19):
-                acc += phi[f] * matrix[f, m]
+            acc += 1.0 * matrix[0, m]
+            acc += w0 * matrix[1, m]
+            acc += w1 * matrix[2, m]
+            acc += w2 * matrix[3, m]
+            acc += dw0 * matrix[4, m]
+            acc += dw1 * matrix[5, m]
+            acc += dw2 * matrix[6, m]
+            acc += ww00 * matrix[7, m]
+            acc += ww11 * matrix[8, m]
+            acc += ww22 * matrix[9, m]
+            acc += ww12 * matrix[10, m]
+            acc += ww01 * matrix[11, m]
+            acc += ww02 * matrix[12, m]
+            acc += tip0 * matrix[13, m]
+            acc += tip1 * matrix[14, m]
+            acc += f1 * matrix[15, m]
+            acc += f2 * matrix[16, m]
+            acc += a0 * matrix[17, m]
+            acc += a1 * matrix[18, m]
             out[b, m] = acc
 
 

@@ -337,21 +337,19 @@ def _adc_exact(params, values, noise, with_noise, measured, clipped):
 
 
 @numba.njit(cache=True)
-def _adc(params, tips, draws, noise_at, measured, clipped):
-    """Pick-off noise, ADC clip and quantisation of every raw sample: ``measured`` (B, K, 2), ``clipped`` (B, K, 2).
+def _adc(params, values, draws, noise_at, measured, clipped):
+    """Pick-off noise, ADC clip and quantisation of every raw sample: ``measured``, ``clipped`` (B K 2,).
 
-    The clip as selects (the rail where |m| > full scale; NaN passes), in a loop that vectorises;
-    when some code was within ``_adc_code``'s 1e-15 of a tie (rare), the loop again with its
-    division: the same values bit for bit.
+    ``values`` (B K 2,) the true tips, flat (C order of (B, K, 2)). The clip as selects (the rail
+    where |m| > full scale; NaN passes), in a loop that vectorises; when some code was within
+    ``_adc_code``'s 1e-15 of a tie (rare), the loop again with its division: the same values bit
+    for bit.
     """
-    size = tips.shape[0] * tips.shape[1] * 2
-    values = tips.reshape(size)
+    size = values.shape[0]
     with_noise = noise_at >= 0
     noise = draws[noise_at:noise_at + size] if with_noise else values
-    flat = measured.reshape(size)
-    flags = clipped.reshape(size)
-    if _adc_pass(params, values, noise, with_noise, flat, flags, False) > 0:
-        _adc_exact(params, values, noise, with_noise, flat, flags)
+    if _adc_pass(params, values, noise, with_noise, measured, clipped, False) > 0:
+        _adc_exact(params, values, noise, with_noise, measured, clipped)
 
 
 @numba.njit(cache=True)
@@ -441,15 +439,16 @@ def _lowpass_sections(sos_sense, zi_sense, sos_drive, zi_drive, lanes):
 
 
 @numba.njit(cache=True, inline="always")
-def _window_peak(tips, bits, start, stop):
-    """Return the max over samples start..stop-1 of max(|u2|, |u3|) (-1: none; NaN: some NaN).
+def _window_peak(tips, beam, bits, start, stop):
+    """Return the max over samples start..stop-1 of beam ``beam`` of max(|u2|, |u3|) (-1: none; NaN: some NaN).
 
-    ``tips`` (K, 2) a beam's tips, ``bits`` their int64 view. For non-negative doubles the bit
+    ``tips`` (B, K, 2) the tips, ``bits`` (B K 2,) their flat int64 view. For non-negative doubles the bit
     patterns order as the values, and |u|'s is u's with the sign bit cleared: the max of those
     (an integer reduction, which vectorises) is the max |u| exactly. A NaN's pattern is above
     +inf's: then the running max of the samples in order, NaN sticky (the last NaN met is kept).
     """
-    window = bits[2 * start:2 * stop]          # indices from 0: no wraparound selects, the loop vectorises
+    at = 2 * tips.shape[1] * beam
+    window = bits[at + 2 * start:at + 2 * stop]    # indices from 0: no wraparound selects, the loop vectorises
     top_bits = -1
     for i in range(window.shape[0]):
         v = window[i] & 0x7FFFFFFFFFFFFFFF
@@ -460,8 +459,8 @@ def _window_peak(tips, bits, start, stop):
         return _double_from_bits(top_bits)
     peak = -1.0
     for n in range(start, stop):
-        a2 = abs(tips[n, 0])
-        a3 = abs(tips[n, 1])
+        a2 = abs(tips[beam, n, 0])
+        a3 = abs(tips[beam, n, 1])
         a = a2 if a2 >= a3 or a2 != a2 else a3      # max, NaN-propagating
         if a > peak or a != a:
             peak = a
@@ -494,8 +493,10 @@ def _sample_work(params, first_index, odr_index, n_odr, tips, draws, noise_at, c
     k = tips.shape[1]
     length = params[P_LENGTH]
     ends = _odr_ends(params, first_index, odr_index, n_odr, k, times, stamps)
-    clipped = np.empty((count, k, 2), dtype=np.uint8)
-    _adc(params, tips, draws, noise_at, measured, clipped)
+    size = 2 * count * k
+    flat_tips = tips.reshape(size)            # flat once: a reshape per beam and window cost ~25 ns each
+    clipped = np.empty(size, dtype=np.uint8)
+    _adc(params, flat_tips, draws, noise_at, measured.reshape(size), clipped)
     # the low-pass lanes: 6 per beam, padded to a multiple of 4 and at least 20 (below ~20 lanes
     # LLVM keeps the lane loop scalar: its runtime alias checks would not pay)
     width = max(20, (6 * count + 3) // 4 * 4)
@@ -507,17 +508,16 @@ def _sample_work(params, first_index, odr_index, n_odr, tips, draws, noise_at, c
         _lowpass_sections(sos_sense, zi_sense, sos_drive, zi_drive, lanes)
     # rows r < n_odr: the instants (window [stop_{r-1}, stop_r), stop_r = ends[r] + 1, phasors at
     # sample ends[r]); row n_odr: the end of the sub-step (window up to K, phasors at K - 1)
-    bits = tips.view(np.int64)
+    bits = flat_tips.view(np.int64)
     for b in range(count):
-        beam_bits = bits[b].reshape(2 * k)
-        beam_clipped = clipped[b].reshape(2 * k)
+        at = 2 * k * b                        # the beam's first element in the flat arrays
         start = 0
         top = drive[D_PENDING_DEFL, b]        # the pending state opens window 0
         hit = flags[F_PENDING_CLIP, b]
         for r in range(n_odr + 1):
             stop = ends[r] + 1
-            top = _window_top(top, _window_peak(tips[b], beam_bits, start, stop), length)
-            window = beam_clipped[2 * start:2 * stop]
+            top = _window_top(top, _window_peak(tips, b, bits, start, stop), length)
+            window = clipped[at + 2 * start:at + 2 * stop]
             clips = 0
             for i in range(window.shape[0]):
                 clips += window[i]
@@ -551,7 +551,7 @@ def _sample_work(params, first_index, odr_index, n_odr, tips, draws, noise_at, c
             hit = False
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _drive_loop(params, h, z_drive, drive, run, flags):
     """``drive_loop.update_drive_loops`` (AGC + PLL, drive_ready), beam by beam, same operations.
 
@@ -769,7 +769,7 @@ def _lever_matrix(w0, w1, w2, d0, d1, d2):
     return m
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def beam_inputs(velocity, acceleration, angular_velocity, angular_acceleration, gravity, rotations_t, lever,
                 inputs):
     """Write ``GyroTriad.beam_inputs`` of a ``BaseMotion``'s vectors into ``inputs`` (3, B, 3).
@@ -804,7 +804,7 @@ def beam_inputs(velocity, acceleration, angular_velocity, angular_acceleration, 
             inputs[2, b, i] = _dot3(r0, r1, r2, f0, f1, f2)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _readings(tparams, n_odr, stamps, rows_f, rows_c, rows_b, true_rate, bias, bias_draws, large_prev,
               fout, bout, extra, row0, incr):
     """Make the readings of the ``n_odr`` instants (``GyroTriad._readings_of``, same operations).
