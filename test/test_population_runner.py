@@ -120,3 +120,16 @@ def test_a_local_cluster_leaves_the_dashboard_port_alone():
     finally:
         holder.close()
     assert not [w for w in caught if "8787" in str(w.message)]
+
+
+def test_the_default_chunking_gives_every_worker_chunks(tmp_path):
+    """64 per chunk from 256 devices per worker on, else 4 chunks per worker (a small run uses them all)."""
+    from gyro_sim_ros.population.runner import default_chunk_size
+    assert default_chunk_size(10_000, 2) == 64
+    assert default_chunk_size(512, 2) == 64
+    assert default_chunk_size(64, 2) == 8
+    assert default_chunk_size(64, 0) == 16                 # in this process: as one worker
+    assert default_chunk_size(3, 8) == 1
+    rows = run_population(squares, 20, tmp_path, "sq", {"kind": "squares"}, workers=0, progress=False)
+    assert [r["index"] for r in rows] == list(range(20))
+    assert len(list((tmp_path / "chunks").iterdir())) == 4  # chunks of 5 = ceil(20 / 4)

@@ -20,7 +20,7 @@ from gyro_sim_ros.population.characterize import MODES, Protocol, characterize_r
 from gyro_sim_ros.population.characterize_limits import Limit, check_limits, device_passes, yield_fraction
 from gyro_sim_ros.population.characterize_plots import plot_characterization
 from gyro_sim_ros.population.commands import fingerprint, population_identity
-from gyro_sim_ros.population.runner import DEFAULT_CHUNK_SIZE, run_population
+from gyro_sim_ros.population.runner import run_population
 from gyro_sim_ros.population.tables import summary_rows, write_rows
 from gyro_sim_ros.population.tolerances import ToleranceSet
 from gyro_sim_ros.sensor.calibration import calibrate
@@ -54,7 +54,7 @@ def limited_summary(rows: Sequence[dict], limits: Sequence[Limit]) -> list[dict]
 def characterize_population(tolerances: ToleranceSet, nominal: SensorConfig, n_devices: int, seed: int,
                             out_dir: Path, *, limits: Sequence[Limit] = (), protocol: Protocol | None = None,
                             workers: int = 0, scheduler: str | None = None,
-                            chunk_size: int = DEFAULT_CHUNK_SIZE, progress: bool = False,
+                            chunk_size: int | None = None, progress: bool = False,
                             label: str = "") -> dict:
     """Characterise ``n_devices`` sampled devices; write the tables and histograms into ``out_dir``.
 

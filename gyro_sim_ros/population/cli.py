@@ -59,8 +59,9 @@ def add_runner_options(parser: argparse.ArgumentParser) -> None:
                              "0 = in this process, without Dask")
     parser.add_argument("--scheduler", default=None,
                         help="address of an existing Dask scheduler (tcp://host:8786) instead of a local cluster")
-    parser.add_argument("--chunk-size", type=positive_int, default=64,
-                        help="devices per task (default 64; results do not depend on it)")
+    parser.add_argument("--chunk-size", type=positive_int, default=None,
+                        help="devices per task (default 64, fewer when the run has under 256 devices per "
+                             "worker: 4 tasks per worker; results do not depend on it)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 

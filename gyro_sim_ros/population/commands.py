@@ -12,7 +12,7 @@ import hashlib
 from pathlib import Path
 
 from gyro_sim_ros.population.plots import plot_histograms
-from gyro_sim_ros.population.runner import DEFAULT_CHUNK_SIZE, run_population
+from gyro_sim_ros.population.runner import run_population
 from gyro_sim_ros.population.sampling import sample_rows
 from gyro_sim_ros.population.tables import summary_rows, write_rows
 from gyro_sim_ros.population.tolerances import ToleranceSet
@@ -39,7 +39,7 @@ def population_identity(table: str, tolerances: ToleranceSet, nominal: SensorCon
 
 def sample_population(tolerances: ToleranceSet, nominal: SensorConfig, n_devices: int, seed: int,
                       out_dir: Path, *, workers: int = 0, scheduler: str | None = None,
-                      chunk_size: int = DEFAULT_CHUNK_SIZE, progress: bool = False) -> list[dict]:
+                      chunk_size: int | None = None, progress: bool = False) -> list[dict]:
     """Sample ``n_devices`` devices; write ``OUT/devices.csv``, ``devices_summary.csv``, ``devices_frequencies.png``.
 
     Returns

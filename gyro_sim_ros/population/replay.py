@@ -42,7 +42,7 @@ from gyro_sim_ros.population.commands import population_identity
 from gyro_sim_ros.population.replay_input import bag_identity, replay_input, run_bag
 from gyro_sim_ros.population.replay_plots import plot_replay
 from gyro_sim_ros.population.replay_stats import ErrorStatistics
-from gyro_sim_ros.population.runner import DEFAULT_CHUNK_SIZE, run_population
+from gyro_sim_ros.population.runner import run_population
 from gyro_sim_ros.population.sampling import closed_form_figures, sample_device
 from gyro_sim_ros.population.tables import summary_rows, write_rows
 from gyro_sim_ros.population.tolerances import ToleranceSet
@@ -144,7 +144,7 @@ def _replay_per_input(job: ReplayJob, devices: list[ReplayDevice]) -> tuple[Erro
 
 def replay_population(bag: Path, tolerances: ToleranceSet, nominal: SensorConfig, n_devices: int, seed: int,
                       out_dir: Path, *, topic: str | None = None, bags: int = 0, workers: int = 0,
-                      scheduler: str | None = None, chunk_size: int = DEFAULT_CHUNK_SIZE, progress: bool = False,
+                      scheduler: str | None = None, chunk_size: int | None = None, progress: bool = False,
                       calibration: Calibration | None = None, backend: str | None = None,
                       calibration_mode: str = "nominal", notify=None, block_inputs: int = BLOCK_INPUTS) -> list[dict]:
     """Replay ``bag`` through ``n_devices`` devices; write ``OUT/replay.csv``, its summary, PNGs, bags.

@@ -34,6 +34,17 @@ class PopulationInterruptedError(GyroSimError):
     """A population run was interrupted; the finished chunks are kept in its output folder."""
 
 
+def default_chunk_size(n_devices: int, workers: int) -> int:
+    """Return the chunk size of a run that was given none: 64, or fewer so that each local worker has 4 chunks.
+
+    A small run (fewer than 256 devices per worker) would otherwise leave workers idle (64
+    devices in one chunk run on one worker). From 256 devices per worker on it is 64, so a
+    large run's chunk files do not depend on ``--n``.
+    """
+    per_worker = 4 * max(workers, 1)
+    return max(1, min(DEFAULT_CHUNK_SIZE, -(-n_devices // per_worker)))
+
+
 def chunk_ranges(n_devices: int, chunk_size: int) -> list[range]:
     """Split ``range(n_devices)`` into consecutive chunks of ``chunk_size`` (the last may be shorter)."""
     if n_devices < 1:
@@ -120,7 +131,7 @@ def _run_on_dask(task: Task, chunks: Sequence[range], out_dir: Path, name: str, 
 
 
 def run_population(task: Task, n_devices: int, out_dir: Path, name: str, identity: dict, *,
-                   chunk_size: int = DEFAULT_CHUNK_SIZE, workers: int = 0,
+                   chunk_size: int | None = None, workers: int = 0,
                    scheduler: str | None = None, retries: int = 2, progress: bool = True) -> list[dict]:
     """Run ``task`` over devices ``0..n_devices-1`` in chunks; return all rows in index order.
 
@@ -139,6 +150,8 @@ def run_population(task: Task, n_devices: int, out_dir: Path, name: str, identit
         (ignored when ``scheduler`` is given).
     scheduler : str or None
         Address of an existing Dask scheduler (``tcp://host:8786``).
+    chunk_size : int or None
+        Devices per task; None: :func:`default_chunk_size` (64 with a ``scheduler``).
 
     Raises
     ------
@@ -149,6 +162,8 @@ def run_population(task: Task, n_devices: int, out_dir: Path, name: str, identit
     out_dir = Path(out_dir)
     check_manifest(out_dir, identity)
     (out_dir / "chunks").mkdir(exist_ok=True)
+    if chunk_size is None:
+        chunk_size = default_chunk_size(n_devices, 0 if scheduler else workers)
     chunks = chunk_ranges(n_devices, chunk_size)
     missing = [c for c in chunks if not chunk_path(out_dir, name, c).exists()]
     # a bar only on a terminal, as every bar of the package (cli/progress.py)
