@@ -31,6 +31,7 @@ import numba
 import numpy as np
 
 from gyro_sim_ros.physics._harmonic_kernel import (
+    add_mode,
     harmonic_scratch,
     harmonic_tips_into,
     sample_scale,
@@ -193,12 +194,7 @@ def near_resonant_into(packed, states, b, g, omega, phase0, duration, offsets, u
         rot = cmath.exp(complex(0.0, phase0[beam]))
         inv_rot = 1.0 / rot
         turn = cmath.exp(spin * duration)
-        tf0 = 0j
-        tf1 = 0j
-        tp0 = 0j
-        tp1 = 0j
-        tn0 = 0j
-        tn1 = 0j
+        sums = (0j, 0j, 0j, 0j, 0j, 0j)
         any_spin = False
         for c in range(half):
             eta0, beta, gamma = modal_projection(inverse_t, states, b, g, beam, c)
@@ -221,27 +217,15 @@ def near_resonant_into(packed, states, b, g, omega, phase0, duration, offsets, u
             cc = 0j if resonant[c, 0] else beta * neg_inv_rates[beam, c]
             p = 0j if resonant[c, 1] else gamma_half * rot / (spin - lam)
             n = 0j if resonant[c, 2] else gamma_half / rot / (spin + lam)
-            a = eta0 - cc
-            a -= p
-            a -= n
-            e_ends[c] = cmath.exp(lam * duration)
-            end[c] = e_ends[c] * a + cc + p * turn + n / turn
             w0 = tip_vectors[beam, 0, c]
             w1 = tip_vectors[beam, 1, c]
-            tf0 += w0 * cc
-            tf1 += w1 * cc
-            tp0 += w0 * p
-            tp1 += w1 * p
-            tn0 += w0 * n
-            tn1 += w1 * n
-            coef[c, 0] = w0 * a
-            coef[c, 1] = w1 * a
-            ext[c] = lam
+            end[c], e_ends[c], sums = add_mode(eta0, cc, p, n, lam, duration, turn, w0, w1, sums, coef, ext, c)
             for j in range(3):
                 weights[c, j, 0] = w0 * factors[c, j] if resonant[c, j] else 0j
                 weights[c, j, 1] = w1 * factors[c, j] if resonant[c, j] else 0j
             if any_mode and not tabled:
                 exponentials_into(lam, taus, n_samples, use_grid, first, spacing, e_rates[c])
+        tf0, tf1, tp0, tp1, tn0, tn1 = sums
         coef[half, 0] = tp0 + tn0.conjugate()
         coef[half, 1] = tp1 + tn1.conjugate()
         ext[half] = spin

@@ -96,6 +96,27 @@ def harmonic_scratch(n_samples, width, tabled):
 
 
 @numba.njit(cache=True, inline="always")
+def add_mode(eta0, cc, p, n, lam, duration, turn, w0, w1, sums, coef, ext, c):
+    """Add mode c's coefficient-form terms: its coefficients ``coef[c]``, ``ext[c]`` and the tip sums.
+
+    eta(tau) = a e^{lambda tau} + cc + p e^{i w tau} + n e^{-i w tau}, a = eta0 - cc - p - n;
+    ``sums`` = (forced, spin and counter-spin tip sums of outputs 0, 1: tf0, tf1, tp0, tp1, tn0,
+    tn1), the weights ``w0``, ``w1`` the mode's tip vector. Returns (the mode's end state eta(h),
+    e^{lambda h}, the new sums).
+    """
+    a = eta0 - cc
+    a -= p
+    a -= n
+    e_end = cmath.exp(lam * duration)
+    end = e_end * a + cc + p * turn + n / turn
+    tf0, tf1, tp0, tp1, tn0, tn1 = sums
+    coef[c, 0] = w0 * a
+    coef[c, 1] = w1 * a
+    ext[c] = lam
+    return end, e_end, (tf0 + w0 * cc, tf1 + w1 * cc, tp0 + w0 * p, tp1 + w1 * p, tn0 + w0 * n, tn1 + w1 * n)
+
+
+@numba.njit(cache=True, inline="always")
 def harmonic_tips_into(ext, coef, forced0, forced1, rot, offsets, n_samples, tabled, use_grid, first, spacing,
                        scratch, beam, tips, carrier):
     """Write ``beam``'s tips (K, 2) of the harmonic-coefficient form (module docstring).

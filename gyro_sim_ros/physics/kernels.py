@@ -28,6 +28,7 @@ import numpy as np
 
 from gyro_sim_ros.physics._exprel_kernel import near_resonant_into
 from gyro_sim_ros.physics._harmonic_kernel import (
+    add_mode,
     harmonic_scratch,
     harmonic_tips_into,
     sample_scale,
@@ -355,12 +356,7 @@ def propagate_half_into(packed, min_rate, states, b, g, omega, phase0, duration,
         spin = complex(0.0, omega[beam])
         rot = cmath.exp(complex(0.0, phase0[beam]))
         turn = cmath.exp(spin * duration)
-        tf0 = 0j
-        tf1 = 0j
-        tp0 = 0j
-        tp1 = 0j
-        tn0 = 0j
-        tn1 = 0j
+        sums = (0j, 0j, 0j, 0j, 0j, 0j)
         for c in range(half):
             eta0, beta, gamma = modal_projection(inverse_t, states, b, g, beam, c)
             lam = rates[beam, c]
@@ -368,21 +364,9 @@ def propagate_half_into(packed, min_rate, states, b, g, omega, phase0, duration,
             gamma_half = -0.5j * gamma
             p = gamma_half * rot / (spin - lam)
             n = gamma_half / rot / (spin + lam)
-            a = eta0 - cc
-            a -= p
-            a -= n
-            end[c] = cmath.exp(lam * duration) * a + cc + p * turn + n / turn
-            w0 = tip_vectors[beam, 0, c]
-            w1 = tip_vectors[beam, 1, c]
-            tf0 += w0 * cc
-            tf1 += w1 * cc
-            tp0 += w0 * p
-            tp1 += w1 * p
-            tn0 += w0 * n
-            tn1 += w1 * n
-            coef[c, 0] = w0 * a
-            coef[c, 1] = w1 * a
-            ext[c] = lam
+            end[c], _, sums = add_mode(eta0, cc, p, n, lam, duration, turn, tip_vectors[beam, 0, c],
+                                       tip_vectors[beam, 1, c], sums, coef, ext, c)
+        tf0, tf1, tp0, tp1, tn0, tn1 = sums
         coef[half, 0] = tp0 + tn0.conjugate()
         coef[half, 1] = tp1 + tn1.conjugate()
         ext[half] = spin
