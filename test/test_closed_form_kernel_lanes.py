@@ -250,7 +250,10 @@ def test_a_warm_start_far_from_the_roots_falls_back_to_the_cold_start():
     coeffs = step_features(w, np.zeros_like(w), zeros2, np.zeros_like(w), zeros2) @ linear.matrix[:, :linear.n_coeffs]
     cold = np.zeros(shape, dtype=complex)
     assert _kernel_operator(linear, coeffs, cold, False)[0]
-    for start in (np.nan, 0.0, 1e3 + 5e2j, -2.0):
+    nan_start = np.full(shape, np.nan, dtype=complex)
+    assert _kernel_operator(linear, coeffs, nan_start, True)[0]
+    assert nan_start.tobytes() == cold.tobytes()           # the warm test failed: the cold start's bytes
+    for start in (0.0, 1e3 + 5e2j, -2.0):                  # far starts: converged from there, or the cold start
         packed = np.full(shape, start, dtype=complex)
         ok, _ = _kernel_operator(linear, coeffs, packed, True)
         assert ok

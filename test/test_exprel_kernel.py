@@ -159,7 +159,7 @@ def test_the_two_forms_agree_across_the_switch(sampling):
             close(carrier_e, carrier_c, "carrier", 1e-14)
 
 
-@pytest.mark.parametrize("sampling", ["offsets", "grid"])
+@pytest.mark.parametrize("sampling", ["offsets", "uniform offsets", "grid"])
 def test_terms_away_from_resonance_may_take_the_coefficient_form(sampling):
     """The exprel step with every term per sample = with only the resonant ones, to rounding.
 
@@ -173,7 +173,8 @@ def test_terms_away_from_resonance_may_take_the_coefficient_form(sampling):
     rng = np.random.default_rng(11)
     for j, d in enumerate([0.0, 1e-6, 3e-3, 0.02]):
         _, _, _, operator, states, b, g, omega, phase0 = resonant_step(1e4, np.array([d, -d, 0.5 * d]), 70 + j)
-        offsets = None if sampling == "grid" else np.sort(rng.uniform(0, H, 19))
+        offsets = {"grid": None, "offsets": np.sort(rng.uniform(0, H, 19)),
+                   "uniform offsets": 2e-6 + H / 20 * np.arange(19)}[sampling]    # the last: the tabled path
         grid = GRID if sampling == "grid" else None
         regular_t, tips_t, end_t, carrier_t = run_kernel(operator, states, b, g, omega, phase0, offsets, grid,
                                                          REGULAR_THRESHOLD)

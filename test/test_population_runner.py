@@ -133,3 +133,18 @@ def test_the_default_chunking_gives_every_worker_chunks(tmp_path):
     rows = run_population(squares, 20, tmp_path, "sq", {"kind": "squares"}, workers=0, progress=False)
     assert [r["index"] for r in rows] == list(range(20))
     assert len(list((tmp_path / "chunks").iterdir())) == 4  # chunks of 5 = ceil(20 / 4)
+
+
+def test_a_run_on_an_existing_cluster_keeps_chunks_of_64(tmp_path, monkeypatch):
+    """With --scheduler the cluster's size is unknown here: the default chunks are 64 devices."""
+    from gyro_sim_ros.population import runner
+    seen = []
+
+    def in_process(task, missing, out_dir, name, bar, workers, scheduler, retries):
+        seen.extend(missing)
+        runner._run_in_process(task, missing, out_dir, name, bar)
+    monkeypatch.setattr(runner, "_run_on_dask", in_process)
+    rows = run_population(squares, 100, tmp_path, "sq", {"kind": "squares"}, scheduler="tcp://nowhere:8786",
+                          progress=False)
+    assert [r["index"] for r in rows] == list(range(100))
+    assert seen == [range(0, 64), range(64, 100)]

@@ -21,10 +21,12 @@ from __future__ import annotations
 
 import cmath
 import math
+import os
 
 import numba
 
 from gyro_sim_ros.physics._hypot_kernel import cabs, hypot, hypot_lanes
+from gyro_sim_ros.physics.backend import cached_dispatchers, refresh_stale_caches
 
 LANE_BLOCK = 8            # lanes padded to a multiple of this (vector width 4 x LLVM's interleave 2)
 
@@ -151,3 +153,8 @@ def roots_scalar(q2, q1, q0, shift, base, sign, mu_re, mu_im, r_re, r_im, dist_b
             mu_im[lane] = new.imag
             r_re[lane] = r.real
             r_im[lane] = r.imag
+
+
+# numba's cache does not follow the code taken from other files (see backend.refresh_stale_caches)
+refresh_stale_caches(__name__.rsplit(".", 1)[-1], cached_dispatchers(globals()),
+                     [os.path.join(os.path.dirname(__file__), "_hypot_kernel.py")])

@@ -35,11 +35,12 @@ class PopulationInterruptedError(GyroSimError):
 
 
 def default_chunk_size(n_devices: int, workers: int) -> int:
-    """Return the chunk size of a run that was given none: 64, or fewer so that each local worker has 4 chunks.
+    """Return the chunk size of a local run that was given none: 64, or ceil(n / (4 workers)) when smaller.
 
     A small run (fewer than 256 devices per worker) would otherwise leave workers idle (64
-    devices in one chunk run on one worker). From 256 devices per worker on it is 64, so a
-    large run's chunk files do not depend on ``--n``.
+    devices in one chunk run on one worker): it gets ~4 chunks per worker (``workers`` 0, in
+    this process, counts as one). From 256 devices per worker on it is 64, so a large run's
+    chunk files depend on neither ``--n`` nor ``--workers``.
     """
     per_worker = 4 * max(workers, 1)
     return max(1, min(DEFAULT_CHUNK_SIZE, -(-n_devices // per_worker)))
@@ -162,8 +163,8 @@ def run_population(task: Task, n_devices: int, out_dir: Path, name: str, identit
     out_dir = Path(out_dir)
     check_manifest(out_dir, identity)
     (out_dir / "chunks").mkdir(exist_ok=True)
-    if chunk_size is None:
-        chunk_size = default_chunk_size(n_devices, 0 if scheduler else workers)
+    if chunk_size is None:                    # (an existing cluster's size is not known here)
+        chunk_size = DEFAULT_CHUNK_SIZE if scheduler else default_chunk_size(n_devices, workers)
     chunks = chunk_ranges(n_devices, chunk_size)
     missing = [c for c in chunks if not chunk_path(out_dir, name, c).exists()]
     # a bar only on a terminal, as every bar of the package (cli/progress.py)

@@ -161,15 +161,19 @@ class ChainKernel:
         self._operator = None                # the engine's one-entry operator cache (packed, key, info)
 
     def __getstate__(self) -> dict:
-        """Pickle / deepcopy without the arenas and the module.
+        """Pickle / deepcopy without the arenas and the module, with a copy of the operator cache.
 
         The arenas hold the address of the chain's Generator state: the copy makes its own on
-        its first sub-step.
+        its first sub-step. The operator cache (packed, key, info) goes with it, so that the
+        copy reuses or warm-starts (``physics.kernels.closed_form_into``) from the same operator
+        as the original: it runs on bit for bit.
         """
-        return {"chain": self.chain}
+        operator = None if self._operator is None else tuple(np.array(a) for a in self._operator)
+        return {"chain": self.chain, "operator": operator}
 
     def __setstate__(self, state: dict) -> None:
         self.__init__(state["chain"])
+        self._operator = state.get("operator")
 
     # ------------------------------------------------------------------ set-up
     def setup(self) -> tuple:
