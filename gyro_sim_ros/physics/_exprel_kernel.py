@@ -92,16 +92,20 @@ def exponentials_into(rate, taus, n_samples, use_grid, first, spacing, out):
     out[n_samples] = cmath.exp(rate * taus[n_samples])
 
 
+@numba.njit(cache=True, inline="always")
+def _spin_exponential(e_spins, j, k):
+    """e^{c_j tau_k} of term j (c_0 = 0, c_1 = +i w, c_2 = -i w) from ``e_spins[k]`` = e^{i w tau_k}."""
+    if j == 0:
+        return 1.0 + 0j
+    if j == 1:
+        return e_spins[k]
+    return e_spins[k].conjugate()               # exp(-i w tau), exactly (cos even, sin odd)
+
+
 @numba.njit(cache=True)
 def _term(e_rate, e_spins, j, taus, diff, inverse, near, k):
-    """E(lambda, c_j, tau_k) of one term (c_0 = 0, c_1 = +i w, c_2 = -i w): :func:`convolution`."""
-    if j == 0:
-        e_c = 1.0 + 0j
-    elif j == 1:
-        e_c = e_spins[k]
-    else:
-        e_c = e_spins[k].conjugate()            # exp(-i w tau), exactly (cos even, sin odd)
-    return convolution(e_rate[k], e_c, diff, inverse, taus[k], near)
+    """E(lambda, c_j, tau_k) of one term: :func:`convolution`."""
+    return convolution(e_rate[k], _spin_exponential(e_spins, j, k), diff, inverse, taus[k], near)
 
 
 @numba.njit(cache=True)
@@ -121,12 +125,7 @@ def _add_term(e_rate, e_spins, j, taus, diff, inverse, near, weight, n_samples, 
             tips[beam, k, 1] += 2.0 * (w1 * conv).real
         return
     for k in range(n_samples):
-        if j == 0:
-            conv = (e_rate[k] - 1.0) * inverse
-        elif j == 1:
-            conv = (e_rate[k] - e_spins[k]) * inverse
-        else:
-            conv = (e_rate[k] - e_spins[k].conjugate()) * inverse
+        conv = (e_rate[k] - _spin_exponential(e_spins, j, k)) * inverse
         tips[beam, k, 0] += 2.0 * (w0 * conv).real
         tips[beam, k, 1] += 2.0 * (w1 * conv).real
 
